@@ -1,9 +1,9 @@
 """Chaser + 7-DoF arm as a pinocchio free-flyer model, and plain forward kinematics.
 
-Built from :mod:`proxops.units.common.spacecraft` so the controller's nominal
-model, the navigation's kinematics and the plant FMU share one description
-(the kinematic convention is written down in that module and in
-units/plant/README.md).
+The arm's kinematic description (:class:`Arm`) lives here, so the controller's
+nominal model, the navigation's and the camera's kinematics and the plant FMU
+share one convention (written down in units/plant/README.md: joint frames offset
+along the previous z axis, never rotated, axes z-y-z-y-z-y-z).
 
 pinocchio conventions used here (and by the plant's debug entry points):
 configuration ``[r_C_W (3), quaternion x, y, z, w (4), q (7)]`` — note pinocchio is
@@ -14,15 +14,79 @@ The world frame W of the model is whatever frame the caller's poses are in
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 import pinocchio as pin
 
+from typing import TYPE_CHECKING
+
 from . import quaternion as quat
-from .spacecraft import Chaser, Target, Arm
+
+if TYPE_CHECKING:  # the bus and target descriptions a caller passes
+    from .spacecraft import Chaser, Target
 
 JOINT_NAMES = tuple(f"J{k}" for k in range(1, 8))
 # joint k rotates about this axis of its own frame (SRS: z-y-z-y-z-y-z)
 JOINT_AXES = ("z", "y", "z", "y", "z", "y", "z")
+# z_A0 = +x_C: a +90 deg rotation about y_C maps z onto x.
+Q_Z_TO_X = quat.from_axis_angle([0.0, 1.0, 0.0], np.pi / 2)
+
+
+def _vec(values) -> np.ndarray:
+    return np.array(values, dtype=float)
+
+
+def cylinder_inertia(mass_kg: float, radius_m: float, length_m: float) -> np.ndarray:
+    """Inertia (kg m^2) about the CoM of a solid cylinder whose axis is z."""
+    i_axial = 0.5 * mass_kg * radius_m**2
+    i_trans = mass_kg * (3.0 * radius_m**2 + length_m**2) / 12.0
+    return np.diag([i_trans, i_trans, i_axial])
+
+
+@dataclass(frozen=True)
+class Arm:
+    """7-DoF SRS arm. Lengths from Table 4; masses, radius and mount assumed."""
+
+    li_m: float
+    l1_m: float
+    l2_m: float
+    lf_m: float
+    lo_m: float
+    link_masses_kg: tuple[float, ...]
+    link_radius_m: float
+    r_A0_C: np.ndarray
+    q_C_A0: np.ndarray = field(default_factory=lambda: Q_Z_TO_X.copy())
+    tau_max_Nm: float = 10.0  # paper §2.2
+
+    @property
+    def lengths_m(self) -> np.ndarray:
+        """[li, l1, l2, lf, lo] (m)."""
+        return _vec([self.li_m, self.l1_m, self.l2_m, self.lf_m, self.lo_m])
+
+    @property
+    def reach_m(self) -> float:
+        return float(self.lengths_m.sum())
+
+    def joint_offsets_m(self) -> np.ndarray:
+        """z offset (m) of joint k's frame in the frame of body k-1 (J1: in A0);
+        index 7 is the end-effector E in the frame of body 7."""
+        return _vec([0.0, self.li_m, 0.0, self.l1_m, self.l2_m, 0.0, self.lf_m, self.lo_m])
+
+    def segment_lengths_m(self) -> np.ndarray:
+        """Length (m) of the segment each body carries (0 for the housings 2, 5)."""
+        return _vec([self.li_m, 0.0, self.l1_m, self.l2_m, 0.0, self.lf_m, self.lo_m])
+
+    def link_com_m(self, k: int) -> np.ndarray:
+        """CoM of body k (0-based) in its own (joint) frame."""
+        return _vec([0.0, 0.0, 0.5 * self.segment_lengths_m()[k]])
+
+    def link_inertia(self, k: int) -> np.ndarray:
+        """Inertia of body k (0-based) about its CoM, in its frame (kg m^2)."""
+        length = self.segment_lengths_m()[k]
+        if length == 0.0:  # joint housing: a cylinder as long as it is wide
+            length = 2.0 * self.link_radius_m
+        return cylinder_inertia(self.link_masses_kg[k], self.link_radius_m, length)
 
 
 def se3(r, q_parent_child) -> pin.SE3:

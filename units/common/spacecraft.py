@@ -27,72 +27,19 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import quaternion as quat
+from .arm_model import Q_Z_TO_X, Arm
 
 DEG = np.pi / 180.0
-# z_A0 = +x_C: a +90 deg rotation about y_C maps z onto x.
-Q_Z_TO_X = quat.from_axis_angle([0.0, 1.0, 0.0], np.pi / 2)
 
 
 def _vec(values) -> np.ndarray:
     return np.array(values, dtype=float)
 
 
-def cylinder_inertia(mass_kg: float, radius_m: float, length_m: float) -> np.ndarray:
-    """Inertia (kg m^2) about the CoM of a solid cylinder whose axis is z."""
-    i_axial = 0.5 * mass_kg * radius_m**2
-    i_trans = mass_kg * (3.0 * radius_m**2 + length_m**2) / 12.0
-    return np.diag([i_trans, i_trans, i_axial])
-
-
 def box_inertia(mass_kg: float, dims_m) -> np.ndarray:
     """Inertia (kg m^2) about the CoM of a homogeneous box of edges dims (x, y, z)."""
     a, b, c = dims_m
     return mass_kg / 12.0 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b])
-
-
-@dataclass(frozen=True)
-class Arm:
-    """7-DoF SRS arm. Lengths from Table 4; masses, radius and mount assumed."""
-
-    li_m: float
-    l1_m: float
-    l2_m: float
-    lf_m: float
-    lo_m: float
-    link_masses_kg: tuple[float, ...]
-    link_radius_m: float
-    r_A0_C: np.ndarray
-    q_C_A0: np.ndarray = field(default_factory=lambda: Q_Z_TO_X.copy())
-    tau_max_Nm: float = 10.0  # paper §2.2
-
-    @property
-    def lengths_m(self) -> np.ndarray:
-        """[li, l1, l2, lf, lo] (m)."""
-        return _vec([self.li_m, self.l1_m, self.l2_m, self.lf_m, self.lo_m])
-
-    @property
-    def reach_m(self) -> float:
-        return float(self.lengths_m.sum())
-
-    def joint_offsets_m(self) -> np.ndarray:
-        """z offset (m) of joint k's frame in the frame of body k-1 (J1: in A0);
-        index 7 is the end-effector E in the frame of body 7."""
-        return _vec([0.0, self.li_m, 0.0, self.l1_m, self.l2_m, 0.0, self.lf_m, self.lo_m])
-
-    def segment_lengths_m(self) -> np.ndarray:
-        """Length (m) of the segment each body carries (0 for the housings 2, 5)."""
-        return _vec([self.li_m, 0.0, self.l1_m, self.l2_m, 0.0, self.lf_m, self.lo_m])
-
-    def link_com_m(self, k: int) -> np.ndarray:
-        """CoM of body k (0-based) in its own (joint) frame."""
-        return _vec([0.0, 0.0, 0.5 * self.segment_lengths_m()[k]])
-
-    def link_inertia(self, k: int) -> np.ndarray:
-        """Inertia of body k (0-based) about its CoM, in its frame (kg m^2)."""
-        length = self.segment_lengths_m()[k]
-        if length == 0.0:  # joint housing: a cylinder as long as it is wide
-            length = 2.0 * self.link_radius_m
-        return cylinder_inertia(self.link_masses_kg[k], self.link_radius_m, length)
 
 
 @dataclass(frozen=True)
