@@ -179,15 +179,14 @@ def _window_value(path, value, where):
 def check_unit(path, unit, where, **kw):
     """A unit string must follow the FMI/Modelica unit syntax ("N.m", "m/s2") with
     known symbols; "furlong" is refused instead of connecting as "no unit"."""
-    from . import unitdefs
-    from .conformance.units_si import parse_unit
+    from proxops.contract import si
     if not isinstance(unit, str):
         raise _err(path, f"{where}: a unit must be a string, got {unit!r}", **kw)
-    if unit in unitdefs.KNOWN_UNITS or parse_unit(unit) is not None:
+    if si.parse(unit) is not None:
         return
     raise _err(path, f"{where}: {unit!r} is not a unit (FMI/Modelica unit syntax, e.g. \"N.m\", "
                      "\"m/s2\", \"rad/s\")",
-               hint=_did_you_mean(unit, unitdefs.KNOWN_UNITS), **kw)
+               hint=_did_you_mean(unit, si.COMMON), **kw)
 
 
 def _analysis_sections(path, data):

@@ -77,7 +77,7 @@ def _to_contract_units(port, var, model) -> tuple[float, float]:
     units, as the run does after its unit conversion (a controller in deg and kN
     is judged on the same numbers as one in rad and N)."""
     from .contract import _unit_dimension
-    from .units_si import parse_unit
+    from proxops.contract.si import parse as parse_unit
     if port.type != "Real" or not port.unit or not var.unit or var.unit == port.unit:
         return 1.0, 0.0
     want, have = parse_unit(port.unit), _unit_dimension(model, var.unit)

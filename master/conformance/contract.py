@@ -17,7 +17,8 @@ from proxops.contract import load_mapping as _load_mapping
 from .model import ModelInfo, Variable, array_length
 from .report import Finding, finding
 from .rules import INFO, WARNING
-from .units_si import describe, from_base_unit, parse_unit
+from proxops.contract.si import describe, from_base_unit
+from proxops.contract.si import parse as parse_unit
 
 _CAUSALITIES = {"input": {"input"}, "output": {"output"},
                 "parameter": {"parameter", "structuralParameter"}}

@@ -17,7 +17,8 @@ from lxml import etree
 from .model import LEGAL_INITIAL, ModelInfo, Variable, read_model, to_int
 from .report import Finding, finding
 from .rules import WARNING
-from .units_si import describe, from_base_unit, parse_unit
+from proxops.contract.si import describe, from_base_unit
+from proxops.contract.si import parse as parse_unit
 
 _SCHEMA_DIR = Path(fmpy.__file__).parent / "schema"
 _MAX_XSD_FINDINGS = 25

@@ -18,6 +18,8 @@ from xml.sax.saxutils import escape
 
 import fmpy
 
+from proxops.contract import si
+
 HERE = Path(__file__).resolve().parent
 SOURCES = ("models.h", "fmi2_glue.c", "fmi3_glue.c")
 DEFAULT_OUT = HERE.parent.parent / "fmus"
@@ -44,9 +46,9 @@ def _guid(model, unit, fmi, interfaces):
 
 
 def _unit_defs(units):
-    known = {"1/s": 's="-1"', "s": 's="1"', "rad": 'rad="1"', "m": 'm="1"',
-             "deg": 'rad="1" factor="0.017453292519943295"', "1": ""}
-    body = "".join(f'<Unit name="{u}"><BaseUnit {known.get(u, "")}/></Unit>' for u in sorted(units))
+    def base(u):
+        return " ".join(f'{k}="{v}"' for k, v in si.base_unit_attributes(u).items())
+    body = "".join(f'<Unit name="{u}"><BaseUnit {base(u)}/></Unit>' for u in sorted(units))
     return f"<UnitDefinitions>{body}</UnitDefinitions>"
 
 

@@ -11,11 +11,11 @@ numpy): the catalog reads it too, and must not pull in the FMU-building toolchai
 """
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from proxops.contract import si
 from proxops.contract import (CAUSALITIES, TYPES, Contract, ContractError, Port,  # noqa: F401
                               UnknownSlotError, load_contract, parse_contract, port_problem,
                               scalar_names)
@@ -158,51 +158,11 @@ def find_contract(slot: str, units_dir: Path | None = None) -> Contract:
 
 # ---------------------------------------------------------------- SI units
 
-#: SI base-unit exponents (FMI 2.0 BaseUnit attributes) of the unit symbols used
-#: in proxops, plus a factor to SI. Hand-written because FMI's BaseUnit encoding
-#: needs exactly these exponents and no small library produces them.
-_SYMBOLS: dict[str, tuple[dict[str, int], float]] = {
-    "1": ({}, 1.0), "m": ({"m": 1}, 1.0), "s": ({"s": 1}, 1.0), "kg": ({"kg": 1}, 1.0),
-    "g": ({"kg": 1}, 1e-3), "A": ({"A": 1}, 1.0), "K": ({"K": 1}, 1.0),
-    "mol": ({"mol": 1}, 1.0), "cd": ({"cd": 1}, 1.0),
-    "rad": ({"rad": 1}, 1.0), "deg": ({"rad": 1}, math.pi / 180.0),
-    "N": ({"kg": 1, "m": 1, "s": -2}, 1.0), "J": ({"kg": 1, "m": 2, "s": -2}, 1.0),
-    "W": ({"kg": 1, "m": 2, "s": -3}, 1.0), "Pa": ({"kg": 1, "m": -1, "s": -2}, 1.0),
-    "Hz": ({"s": -1}, 1.0), "V": ({"kg": 1, "m": 2, "s": -3, "A": -1}, 1.0),
-    "Ohm": ({"kg": 1, "m": 2, "s": -3, "A": -2}, 1.0), "C": ({"A": 1, "s": 1}, 1.0),
-    "H": ({"kg": 1, "m": 2, "s": -2, "A": -2}, 1.0),
-    "T": ({"kg": 1, "s": -2, "A": -1}, 1.0), "Wb": ({"kg": 1, "m": 2, "s": -2, "A": -1}, 1.0),
-    "min": ({"s": 1}, 60.0), "h": ({"s": 1}, 3600.0), "km": ({"m": 1}, 1e3),
-    "mm": ({"m": 1}, 1e-3), "px": ({}, 1.0), "rpm": ({"rad": 1, "s": -1}, math.pi / 30.0),
-}
-_FACTOR_RE = re.compile(r"^([A-Za-z]+)(-?\d+)?$")
-
-
 def base_units(unit: str) -> tuple[dict[str, int], float]:
-    """SI base exponents and factor of a unit string like ``N.m.s``, ``m/s2``, ``kg.m2``.
-
-    Grammar (Modelica style): factors joined by '.', an optional single '/', each
-    factor a symbol with an optional integer exponent. Raises ContractError for
-    an unknown symbol.
-    """
-    if unit in _SYMBOLS:
-        exps, factor = _SYMBOLS[unit]
-        return dict(exps), factor
-    num, _, den = unit.partition("/")
-    exps: dict[str, int] = {}
-    factor = 1.0
-    for part, sign in ((num, 1), (den, -1)):
-        if not part:
-            continue
-        for token in part.split("."):
-            if token == "1":
-                continue
-            m = _FACTOR_RE.match(token)
-            if not m or m.group(1) not in _SYMBOLS:
-                raise ContractError(f"unit {unit!r}: unknown symbol {token!r}")
-            power = sign * int(m.group(2) or 1)
-            sym_exps, sym_factor = _SYMBOLS[m.group(1)]
-            for base, e in sym_exps.items():
-                exps[base] = exps.get(base, 0) + e * power
-            factor *= sym_factor ** power
-    return {k: v for k, v in exps.items() if v}, factor
+    """SI base exponents and factor of a unit string like ``N.m.s``, ``m/s2``, ``kg.m2``
+    (the table and grammar are :mod:`proxops.contract.si`'s). Raises ContractError
+    for an unknown symbol or bad syntax."""
+    dim = si.parse(unit)
+    if dim is None:
+        raise ContractError(f"unit {unit!r}: unknown symbol or not FMI/Modelica unit syntax")
+    return {b: e for b, e in zip(si.BASE, dim.exponents) if e}, dim.factor

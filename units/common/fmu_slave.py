@@ -54,6 +54,8 @@ from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
 from pythonfmu.variables import Boolean, Integer, Real
 
+from proxops.contract import si
+
 from .contract import ContractError, Port, base_units, find_contract
 
 __all__ = ["UnitSlave", "Param", "Port", "UnitError"]
@@ -665,11 +667,7 @@ def _unit_definitions(units) -> ET.Element:
     defs = ET.Element("UnitDefinitions")
     for unit in units:
         u = ET.SubElement(defs, "Unit", name=unit)
-        exps, factor = base_units(unit)
-        attrs = {k: str(v) for k, v in exps.items()}
-        if factor != 1.0:
-            attrs["factor"] = repr(factor)
-        ET.SubElement(u, "BaseUnit", attrs)
+        ET.SubElement(u, "BaseUnit", si.base_unit_attributes(unit))
     return defs
 
 

@@ -19,7 +19,8 @@ import zipfile
 from pathlib import Path
 from xml.sax.saxutils import escape
 
-from proxops.units.common.contract import base_units, find_contract
+from proxops.contract import si
+from proxops.units.common.contract import find_contract
 
 from . import law
 
@@ -27,7 +28,6 @@ HERE = Path(__file__).resolve().parent
 MODEL_ID = "control_decoupled"
 FMU_NAME = f"{MODEL_ID}.fmu"
 DEFAULT_STEP_S = 0.02
-SI_BASES = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 
 BUILD_DESCRIPTION = f"""<?xml version="1.0" encoding="UTF-8"?>
@@ -107,10 +107,8 @@ def _unit_definitions(rows) -> str:
     units = sorted({r[4] for r in rows if r[4]})
     out = ["  <UnitDefinitions>"]
     for u in units:
-        exps, factor = base_units(u)
-        attrs = " ".join(f'{b}="{exps[b]}"' for b in SI_BASES if exps.get(b))
-        fac = f' factor="{factor!r}"' if factor != 1.0 else ""
-        out.append(f'    <Unit name="{escape(u)}"><BaseUnit {attrs}{fac}/></Unit>')
+        attrs = " ".join(f'{k}="{v}"' for k, v in si.base_unit_attributes(u).items())
+        out.append(f'    <Unit name="{escape(u)}"><BaseUnit {attrs}/></Unit>')
     out.append("  </UnitDefinitions>")
     return "\n".join(out)
 

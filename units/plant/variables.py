@@ -18,21 +18,11 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from proxops.contract import si
 from proxops.units.common import spacecraft as sc
 from proxops.units.plant.slosh import SC1_SLOSH, SC2_SLOSH
 
 
-# unit name -> SI base exponents (kg, m, s, rad)
-UNITS = {
-    "1": {}, "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "m/s2": {"m": 1, "s": -2},
-    "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1}, "s": {"s": 1}, "Hz": {"s": -1},
-    "kg": {"kg": 1}, "kg.m2": {"kg": 1, "m": 2}, "kg/m3": {"kg": 1, "m": -3},
-    "N": {"kg": 1, "m": 1, "s": -2}, "N.m": {"kg": 1, "m": 2, "s": -2},
-    "N.s": {"kg": 1, "m": 1, "s": -1}, "N.m.s": {"kg": 1, "m": 2, "s": -1},
-    "J": {"kg": 1, "m": 2, "s": -2}, "N/m2": {"kg": 1, "m": -1, "s": -2},
-    "m3/s2": {"m": 3, "s": -2},
-    "d": {"s": 1, "factor": 86400},  # day (Julian dates)
-}
 TIME_VR = 0  # FMI 3 independent variable
 
 
@@ -302,7 +292,7 @@ def _unit_definitions(indent: str) -> list[str]:
     used = sorted({v.unit for v in VARIABLES if v.unit})
     out = [f"{indent}<UnitDefinitions>"]
     for u in used:
-        exps = " ".join(f'{k}="{e}"' for k, e in UNITS[u].items())
+        exps = " ".join(f'{k}="{e}"' for k, e in si.base_unit_attributes(u).items())
         out.append(f'{indent}  <Unit name="{u}"><BaseUnit {exps}/></Unit>' if exps
                    else f'{indent}  <Unit name="{u}"><BaseUnit/></Unit>')
     out.append(f"{indent}</UnitDefinitions>")
