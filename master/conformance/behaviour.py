@@ -5,12 +5,11 @@ run in the probe child process against a fresh instance of the FMU. ``h`` talks
 in contract port names (the mapping file is already applied); ``settings`` is the
 contract's ``[behaviour]`` table (tolerances, truth values, pairs ...).
 
-Which checks run for a slot:
-  1. the contract's ``[behaviour] checks = ["sensor_unbiased", "pkg.mod:func"]``, else
-  2. the checks registered here for the slot name (``register(slot, check)``), else
-  3. none (an info finding says so).
-Unit engineers add checks by registering a function (or naming it in their
-contract); the master still never imports unit code: a check is FMU-level code.
+Which checks run for a slot: the contract's ``[behaviour] checks =
+["sensor_unbiased", "pkg.mod:func"]``, else none (an info finding says so). The
+checks here are generic (they know port roles, not slots); a slot's own checks
+live with its unit and are named by module path in its contract. A check is
+FMU-level code: it judges a third-party FMU in the slot as well as the unit's own.
 """
 from __future__ import annotations
 
@@ -24,7 +23,6 @@ from .rules import INFO
 
 CheckResult = list[tuple[bool, str]]
 _NAMED: dict[str, str] = {}                  # short name -> "module:function"
-_BY_SLOT: dict[str, list[str]] = {}          # slot -> short names or "module:function"
 
 
 def named_check(name: str):
@@ -35,32 +33,9 @@ def named_check(name: str):
     return wrap
 
 
-def register(slot: str, check: str | Callable) -> None:
-    """Run ``check`` (a short name, "module:function" or a module-level function) for ``slot``."""
-    ref = check if isinstance(check, str) else f"{check.__module__}:{check.__qualname__}"
-    _BY_SLOT.setdefault(slot, [])
-    if ref not in _BY_SLOT[slot]:
-        _BY_SLOT[slot].append(ref)
-
-
-# Settings used for a registered slot check when the contract has no [behaviour] table.
-_SLOT_DEFAULTS: dict[str, dict] = {
-    # momentum is conserved only without external forces: orbital gravity and its gradient off
-    "plant": {"parameters": {"gravity": 0, "gravity_gradient": 0}},
-}
-
-
 def checks_for(contract) -> list[str]:
-    names = contract.behaviour.get("checks")
-    if names is None:
-        names = _BY_SLOT.get(contract.slot, [])
-    return [_NAMED.get(n, n) for n in names]
-
-
-def settings_for(contract) -> dict:
-    if contract.behaviour:
-        return contract.behaviour
-    return _SLOT_DEFAULTS.get(contract.slot, {})
+    """The contract's ``[behaviour] checks``: a slot's checks live with its contract."""
+    return [_NAMED.get(n, n) for n in contract.behaviour.get("checks", [])]
 
 
 def _load(ref: str) -> Callable:
@@ -101,10 +76,10 @@ def _port_records(bindings, model=None) -> dict:
 def check_behaviour(model, fmu_dir, contract, bindings, timeout_s: float) -> list[Finding]:
     refs = checks_for(contract)
     if not refs:
-        return [finding("SLOT-BEHAVIOUR-NONE", f"no behavioural check is registered for slot "
-                                               f"'{contract.slot}'", severity=INFO)]
+        return [finding("SLOT-BEHAVIOUR-NONE", f"the contract of slot '{contract.slot}' names no "
+                                               "behavioural check ([behaviour] checks)", severity=INFO)]
     spec = build_spec(model, fmu_dir, contract.default_step_s)
-    spec.update(mode="behaviour", checks=refs, settings=settings_for(contract),
+    spec.update(mode="behaviour", checks=refs, settings=contract.behaviour,
                 ports=_port_records(bindings, model),
                 # optional contract ports this FMU does not have: a check's value for one
                 # of them is not set (the run drops their connections the same way)
@@ -297,45 +272,6 @@ def _judge(measured: str, samples: list[list[float]], truth: list[float], tolera
                 f"({how}, {n} samples)")
 
 
-for _slot in ("imu", "star_tracker", "gnss", "encoders"):
-    register(_slot, "sensor_unbiased")
-
-
-@named_check("momentum_conserved")
-def momentum_conserved(h: Harness, settings: dict) -> CheckResult:
-    """Inputs at their contract start values (zero forces for a plant): the momentum ports
-    must stay where they started.
-
-    settings: momentum_ports (default: p_tot_O, L_tot_O where present), steps (200),
-    parameters {name: value}, truth {input port: values}, tolerance {port: abs value},
-    relative_tolerance (1e-9, times the port's starting norm, plus 1e-12).
-    """
-    ports = settings.get("momentum_ports") or [p for p in ("p_tot_O", "L_tot_O") if h.has(p)]
-    if not ports:
-        return [(False, "no momentum ports: name them in [behaviour] momentum_ports")]
-    inputs = {name: v for name, v in settings.get("truth", {}).items()}
-    h.start(parameters=settings.get("parameters"), inputs=inputs)
-    start = {p: [float(x) for x in h.get(p)] for p in ports}
-    worst = {p: 0.0 for p in ports}
-    steps = int(settings.get("steps", 200))
-    for _ in range(steps):
-        h.step()
-        for p in ports:
-            now = [float(x) for x in h.get(p)]
-            worst[p] = max(worst[p], math.sqrt(sum((a - b) ** 2 for a, b in zip(now, start[p]))))
-    results = []
-    rel = float(settings.get("relative_tolerance", 1e-9))
-    for p in ports:
-        norm = math.sqrt(sum(x * x for x in start[p]))
-        bound = float(settings.get("tolerance", {}).get(p, rel * norm + 1e-12))
-        unit = h.ports.get(p, {}).get("unit") or ""
-        ok = worst[p] <= bound
-        results.append((ok, f"{p}: largest drift {worst[p]:.3g} {unit} {'<=' if ok else '>'} "
-                            f"{bound:.3g} {unit} over {steps} steps of {h.step_size:g} s "
-                            f"(|start| {norm:.3g})"))
-    return results
-
-
 @named_check("reference_response")
 def reference_response(h: Harness, settings: dict) -> CheckResult:
     """Constant inputs from a reference case -> the outputs settle on the expected values.
@@ -368,5 +304,3 @@ def reference_response(h: Harness, settings: dict) -> CheckResult:
                             f"{bound:.3g} {unit} after {settings.get('settle_steps', 10)} steps"))
     return results
 
-
-register("plant", "momentum_conserved")

@@ -198,7 +198,7 @@ type = "Real"
 unit = "m"
 
 [behaviour]
-checks = ["momentum_conserved"]
+checks = ["proxops.units.plant.behaviour:momentum_conserved"]
 momentum_ports = ["y"]
 steps = 20
 """
@@ -226,7 +226,7 @@ def test_fmi3_arrays_bind_to_vector_ports(good_fmu, fmu_build_dir, tmp_path):
 
 def test_slot_without_behavioural_check_says_so(good_fmu, tmp_path):
     text = LAG_CONTRACT.replace('slot = "lagsensor"', 'slot = "unchecked"').split(
-        "[behaviour]")[0]   # no [behaviour] table and no check registered for the slot
+        "[behaviour]")[0]   # no [behaviour] table: no check
     report = check_fmu(good_fmu, slot_contract=write_contract(tmp_path, text, "unchecked"))
     (f,) = [f for f in report.findings if f.rule == "SLOT-BEHAVIOUR-NONE"]
     assert f.severity == "info" and "unchecked" in f.message and report.passed

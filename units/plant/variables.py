@@ -451,6 +451,11 @@ def contract_toml() -> str:
            'summary = "Truth dynamics: chaser + 7-DoF arm + target in relative orbit; actuator '
            'wrenches in, poses, twists, IMU truth, capture/contact flags and diagnostics out"',
            "default_step_s = 0.01", ""]
+    # the behavioural check (units/plant/behaviour.py): momentum is conserved only
+    # without external forces, so orbital gravity and its gradient are off
+    out += ["[behaviour]", 'checks = ["proxops.units.plant.behaviour:momentum_conserved"]',
+            "momentum_ports = [\"p_tot_O\", \"L_tot_O\"]", "",
+            "[behaviour.parameters]", "gravity = false", "gravity_gradient = false", ""]
     for v in VARIABLES:
         if v.causality == "parameter" or v.name in EXTRA_OUTPUTS:
             continue
