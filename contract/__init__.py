@@ -6,9 +6,10 @@ FMU (``proxops check --slot``) and to address a scenario's signals by slot
 names; the unit framework reads it to generate a unit's FMU interface. Both read
 it here, so that a port means the same thing on both sides.
 
-This package imports neither ``proxops.master`` nor ``proxops.units`` (and no
-numpy): units must never import the master, and the master finds the units'
-contracts through its catalog entry point, not by importing them.
+This package imports neither ``proxops.master`` nor ``proxops.units`` (and,
+outside runlog.py, the run-log reader, no numpy): units must never import the
+master, and the master finds the units' contracts through its catalog entry
+point, not by importing them.
 
 Mapping file (TOML), for FMUs whose names differ from the contract's; the same
 file serves ``proxops check --map`` and the scenario's ``--map inst=FILE``::

@@ -31,60 +31,19 @@ from __future__ import annotations
 
 import base64
 import html
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from proxops.contract.runlog import load_signals  # noqa: F401 (the analysis tools import it from here too)
+
 from .errors import ScenarioError
 from .expressions import Expression
 from .ticks import to_seconds
 
 REDUCTIONS = ("max", "min", "mean", "final", "initial", "at", "at_first", "rms")
-
-
-def load_signals(mcap_path) -> dict:
-    """{instance: {"t": (n,), field: (n,) or (n, k)}} from the per-instance channels."""
-    from mcap.reader import make_reader
-
-    rows: dict = {}
-
-    def collect(channel, message):
-        topic = channel.topic
-        if channel.message_encoding == "json" and topic.count("/") == 1 and topic != "/tf":
-            rows.setdefault(topic[1:], []).append(json.loads(message.data))
-
-    try:
-        with open(mcap_path, "rb") as f:
-            for _schema, channel, message in make_reader(f).iter_messages():
-                collect(channel, message)
-    except Exception:
-        # an MCAP still being written (or cut by a crash) has no summary section:
-        # read it as a stream up to its last complete chunk
-        rows.clear()
-        from mcap.records import Channel, Message
-        from mcap.stream_reader import StreamReader
-        channels = {}
-        with open(mcap_path, "rb") as f:
-            try:
-                for record in StreamReader(f, skip_magic=False).records:
-                    if isinstance(record, Channel):
-                        channels[record.id] = record
-                    elif isinstance(record, Message) and record.channel_id in channels:
-                        collect(channels[record.channel_id], record)
-            except Exception:
-                pass  # the truncated tail after the last flush
-    signals = {}
-    for inst, msgs in rows.items():
-        fields = {"t": np.array([m["t"] for m in msgs])}
-        for key in msgs[0]:
-            if key == "t":
-                continue
-            fields[key] = np.array([m.get(key) for m in msgs], dtype=float)
-        signals[inst] = fields
-    return signals
 
 
 class SignalSet:

@@ -9,7 +9,7 @@ what the filters estimate; absolute ones would carry the chaser's own error.
 """
 import sys
 import numpy as np
-from proxops.master.report import load_signals
+from proxops.contract.runlog import load_signals
 from proxops.units.common import quaternion as quat
 
 def main() -> None:
