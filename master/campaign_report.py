@@ -15,6 +15,7 @@ import json
 import math
 import os
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -24,53 +25,70 @@ from . import scenario as scenario_mod
 from .runner import find_scenario
 
 
-def _out(args, sc, suffix):
-    # absolute before anything: Dask workers run in their own working directory
-    out = Path(args.out) if args.out else Path.cwd() / "runs" / f"{sc.name}-{suffix}"
-    return Path(os.path.abspath(out))
+@dataclass(frozen=True)
+class CampaignOptions:
+    """How a campaign runs (the ``proxops mc``/``eb`` options as plain values)."""
+    out: str | Path | None = None     # campaign folder (default runs/<scenario>-mc or -eb)
+    workers: int | None = None        # local worker processes (None: the cores)
+    scheduler: str | None = None      # a Dask scheduler address instead of local processes
+    resume: bool = False              # skip the runs that already finished in ``out``
+    retry_failed: bool = False        # with resume (implied): also rerun failed runs
+    timeout_s: float = 3600.0         # time limit per run
+    stop_time: float | None = None    # shorten every run [s]
+
+    def __post_init__(self):
+        """Bad options are one line (exit 2), before any run starts."""
+        if self.workers is not None and self.workers < 1:
+            raise campaign.CampaignError(f"--workers must be >= 1, got {self.workers}")
+        if not self.timeout_s > 0:
+            raise campaign.CampaignError(f"--timeout must be > 0 s, got {self.timeout_s}")
+        if self.stop_time is not None and not (math.isfinite(self.stop_time) and self.stop_time > 0):
+            raise campaign.CampaignError(f"--stop-time must be a finite time > 0 s, got {self.stop_time}")
+        if self.retry_failed and not self.resume:
+            # retrying failed runs is a resume that also reruns them
+            object.__setattr__(self, "resume", True)
+
+    def folder(self, sc, suffix: str) -> Path:
+        # absolute before anything: Dask workers run in their own working directory
+        out = Path(self.out) if self.out else Path.cwd() / "runs" / f"{sc.name}-{suffix}"
+        return Path(os.path.abspath(out))
+
+    def run_all(self, path: Path, specs) -> dict:
+        return campaign.run_all(path.resolve(), specs, workers=self.workers,
+                                scheduler=self.scheduler, timeout_s=self.timeout_s,
+                                resume=self.resume, stop_time=self.stop_time,
+                                retry_failed=self.retry_failed)
 
 
-def _check_options(args):
-    """Bad campaign options are one line (exit 2), before any run starts."""
-    if args.workers is not None and args.workers < 1:
-        raise campaign.CampaignError(f"--workers must be >= 1, got {args.workers}")
-    if getattr(args, "runs", None) is not None and args.runs < 1:
-        raise campaign.CampaignError(f"--runs must be >= 1, got {args.runs}")
-    if getattr(args, "seed", None) is not None and args.seed < 0:
-        raise campaign.CampaignError(f"--seed must be >= 0, got {args.seed}")
-    if not args.timeout > 0:
-        raise campaign.CampaignError(f"--timeout must be > 0 s, got {args.timeout}")
-    if args.stop_time is not None and not (math.isfinite(args.stop_time) and args.stop_time > 0):
-        raise campaign.CampaignError(f"--stop-time must be a finite time > 0 s, got {args.stop_time}")
-    if getattr(args, "retry_failed", False) and not args.resume:
-        args.resume = True  # retrying failed runs is a resume that also reruns them
-
-
-def monte_carlo(args) -> int:
-    _check_options(args)
-    path = find_scenario(args.scenario)
+def monte_carlo(scenario, options: CampaignOptions = CampaignOptions(), runs: int | None = None,
+                seed: int | None = None, only=None) -> int:
+    """A Monte Carlo campaign of ``scenario`` (a path or name): ``runs`` and ``seed``
+    default to the scenario's ``[analysis.monte_carlo]``; ``only`` reruns those run
+    indices of an existing campaign. Returns the exit code."""
+    if runs is not None and runs < 1:
+        raise campaign.CampaignError(f"--runs must be >= 1, got {runs}")
+    if seed is not None and seed < 0:
+        raise campaign.CampaignError(f"--seed must be >= 0, got {seed}")
+    path = find_scenario(scenario)
     sc = scenario_mod.load(path)
     mc = sc.extra.get("analysis", {}).get("monte_carlo", {})
-    n_runs = args.runs or int(mc.get("runs", 100))
-    seed = args.seed if args.seed is not None else int(mc.get("seed", sc.seed))
+    n_runs = runs or int(mc.get("runs", 100))
+    seed = seed if seed is not None else int(mc.get("seed", sc.seed))
     if seed < 0:
         raise campaign.CampaignError(f"[analysis.monte_carlo] seed must be >= 0, got {seed}",
                                      file=path)
-    out = _out(args, sc, "mc")
+    out = options.folder(sc, "mc")
     lock = campaign.lock_folder(out)
     try:
         wanted = campaign.manifest("monte_carlo", sc, path, seed=seed, runs=n_runs,
-                                   stop_time=args.stop_time, dispersions=mc.get("dispersions", []),
+                                   stop_time=options.stop_time, dispersions=mc.get("dispersions", []),
                                    percent_is=mc.get("percent_is", "3sigma"))
         specs = campaign.monte_carlo_runs(sc, n_runs, seed, out)
-        campaign.check_manifest(out, wanted, resuming=args.resume or bool(args.only))
-        if args.only:
-            specs = [s for s in specs if s.index in set(args.only)]
-        results = campaign.run_all(path.resolve(), specs, workers=args.workers,
-                                   scheduler=args.scheduler, timeout_s=args.timeout,
-                                   resume=args.resume, stop_time=args.stop_time,
-                                   retry_failed=getattr(args, "retry_failed", False))
-        if args.only:
+        campaign.check_manifest(out, wanted, resuming=options.resume or bool(only))
+        if only:
+            specs = [s for s in specs if s.index in set(only)]
+        results = options.run_all(path, specs)
+        if only:
             for k in sorted(results):
                 r = results[k]
                 print(f"run {k}: {'ok' if r['ok'] else 'FAILED: ' + str(r['reason'])}")
@@ -82,7 +100,7 @@ def monte_carlo(args) -> int:
         doc = {"scenario": sc.name, "runs": n_runs, "seed": seed,
                "succeeded": n_runs - len(failures), "failed": failures, "metrics": stats,
                "dispersions": mc.get("dispersions", []), "percent_is": mc.get("percent_is", "3sigma"),
-               "stop_time_s": args.stop_time, "code_version": wanted["code_version"]}
+               "stop_time_s": options.stop_time, "code_version": wanted["code_version"]}
         campaign._atomic_json(out / "campaign.json", doc)
         plots = _histograms(results, out / "plots")
         plots += _scatters(results, mc.get("scatter", []), out / "plots")
@@ -100,22 +118,19 @@ def monte_carlo(args) -> int:
     return 0
 
 
-def error_budget(args) -> int:
-    _check_options(args)
-    path = find_scenario(args.scenario)
+def error_budget(scenario, options: CampaignOptions = CampaignOptions()) -> int:
+    """An error budget of ``scenario`` (a path or name); returns the exit code."""
+    path = find_scenario(scenario)
     sc = scenario_mod.load(path)
-    out = _out(args, sc, "eb")
+    out = options.folder(sc, "eb")
     lock = campaign.lock_folder(out)
     try:
         specs = campaign.error_budget_runs(sc, out)
-        wanted = campaign.manifest("error_budget", sc, path, stop_time=args.stop_time,
+        wanted = campaign.manifest("error_budget", sc, path, stop_time=options.stop_time,
                                    sources=sc.extra.get("analysis", {}).get("error_budget", {})
                                    .get("sources", []))
-        campaign.check_manifest(out, wanted, resuming=args.resume)
-        results = campaign.run_all(path.resolve(), specs, workers=args.workers,
-                                   scheduler=args.scheduler, timeout_s=args.timeout,
-                                   resume=args.resume, stop_time=args.stop_time,
-                                   retry_failed=getattr(args, "retry_failed", False))
+        campaign.check_manifest(out, wanted, resuming=options.resume)
+        results = options.run_all(path, specs)
         try:
             table = campaign.budget(results)
         except campaign.CampaignError as exc:

@@ -253,14 +253,22 @@ def _campaign_common(p):
     p.add_argument("--stop-time", type=float, default=None, help="shorten every run (tests, trials)")
 
 
+def _campaign_options(args):
+    from .campaign_report import CampaignOptions
+    return CampaignOptions(out=args.out, workers=args.workers, scheduler=args.scheduler,
+                           resume=args.resume, retry_failed=args.retry_failed,
+                           timeout_s=args.timeout, stop_time=args.stop_time)
+
+
 def cmd_mc(args):
     from . import campaign_report
-    return campaign_report.monte_carlo(args)
+    return campaign_report.monte_carlo(args.scenario, _campaign_options(args), runs=args.runs,
+                                       seed=args.seed, only=args.only)
 
 
 def cmd_eb(args):
     from . import campaign_report
-    return campaign_report.error_budget(args)
+    return campaign_report.error_budget(args.scenario, _campaign_options(args))
 
 
 def cmd_bench(args):

@@ -1,7 +1,6 @@
 """Monte Carlo and error-budget campaigns: determinism across executors,
 failures recorded without stopping the campaign, resume, single-run replay."""
 import json
-from argparse import Namespace
 
 import pytest
 
@@ -48,11 +47,8 @@ def campaign_scenario(demo_fmus, scenario_file):
     return path
 
 
-def _args(path, out, **kw):
-    base = dict(scenario=str(path), out=str(out), workers=2, scheduler=None, resume=False,
-                timeout=120.0, stop_time=None, runs=None, seed=None, only=None)
-    base.update(kw)
-    return Namespace(**base)
+def _options(out, **kw):
+    return campaign_report.CampaignOptions(**{"out": out, "workers": 2, "timeout_s": 120.0, **kw})
 
 
 def _results(out):
@@ -62,7 +58,7 @@ def _results(out):
 
 @pytest.mark.slow  # starts a dask cluster: ~35 s
 def test_local_and_dask_give_identical_runs_and_failures_are_recorded(tmp_path, campaign_scenario):
-    campaign_report.monte_carlo(_args(campaign_scenario, tmp_path / "local"))
+    campaign_report.monte_carlo(campaign_scenario, _options(tmp_path / "local"))
     local = _results(tmp_path / "local")
     assert len(local) == 4
     failed = [k for k, r in local.items() if not r["ok"]]
@@ -74,8 +70,8 @@ def test_local_and_dask_give_identical_runs_and_failures_are_recorded(tmp_path, 
     from distributed import LocalCluster
     with LocalCluster(n_workers=2, processes=False, threads_per_worker=1,
                       dashboard_address=None) as cluster:
-        campaign_report.monte_carlo(_args(campaign_scenario, tmp_path / "dask",
-                                          scheduler=cluster.scheduler_address))
+        campaign_report.monte_carlo(campaign_scenario, _options(tmp_path / "dask",
+                                    scheduler=cluster.scheduler_address))
     dask = _results(tmp_path / "dask")
     for k in range(4):
         assert dask[k]["ok"] == local[k]["ok"]
@@ -84,20 +80,20 @@ def test_local_and_dask_give_identical_runs_and_failures_are_recorded(tmp_path, 
 
 def test_resume_skips_finished_runs_and_run_k_replays_exactly(tmp_path, campaign_scenario):
     out = tmp_path / "mc"
-    campaign_report.monte_carlo(_args(campaign_scenario, out, runs=2))
+    campaign_report.monte_carlo(campaign_scenario, _options(out), runs=2)
     first = _results(out)
     stamp = (out / "runs/run_0000/result.json").stat().st_mtime_ns
-    campaign_report.monte_carlo(_args(campaign_scenario, out, runs=3, resume=True))
+    campaign_report.monte_carlo(campaign_scenario, _options(out, resume=True), runs=3)
     assert (out / "runs/run_0000/result.json").stat().st_mtime_ns == stamp  # not redone
     assert len(_results(out)) == 3
     ok = next(k for k, r in first.items() if r["ok"])
-    campaign_report.monte_carlo(_args(campaign_scenario, out, runs=3, only=[ok]))
+    campaign_report.monte_carlo(campaign_scenario, _options(out), runs=3, only=[ok])
     assert _results(out)[ok]["metrics"] == first[ok]["metrics"]
 
 
 def test_error_budget_table(tmp_path, campaign_scenario):
     out = tmp_path / "eb"
-    campaign_report.error_budget(_args(campaign_scenario, out))
+    campaign_report.error_budget(campaign_scenario, _options(out))
     table = json.loads((out / "error_budget.json").read_text())
     assert set(table["sources"]) == {"faster decay", "other x0", "gain replaced"}
     x0 = table["sources"]["other x0"]["metrics"]["y_final"]

@@ -45,6 +45,17 @@ def test_mcap_has_one_json_channel_per_instance(tmp_path, demo_fmus, scenario_fi
     assert msgs["/b"][-1]["t"] == 1.0
 
 
+def _wait_for_flushed_messages(path, n, proc, timeout_s=120.0):
+    """Until more than n messages of a running writer are on disk (a flush happened)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        assert proc.poll() is None, f"the run ended early (exit {proc.returncode})"
+        if path.exists() and len(_messages_until_truncation(path)) > n:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"no {n} messages flushed to {path.name} within {timeout_s} s")
+
+
 def _long_scenario(demo_fmus, scenario_file, extra_params=None):
     params = {"k": 0.1}
     params.update(extra_params or {})
@@ -59,7 +70,7 @@ def test_killed_run_leaves_readable_mcap(tmp_path, demo_fmus, scenario_file):
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "proxops.master.cli", "run", str(path),
                              "--out", str(out), "--quiet", "--no-report"])
-    time.sleep(4.0)
+    _wait_for_flushed_messages(out / "run.mcap", 100, proc)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     msgs = _messages_until_truncation(out / "run.mcap")

@@ -1,7 +1,6 @@
 """The Monte Carlo report's scatter of one metric against another
 ([[analysis.monte_carlo.scatter]]; SC2/SC1 plot the EE position error at grasp
 against the EE attitude error at grasp)."""
-from argparse import Namespace
 
 import numpy as np
 import pytest
@@ -57,9 +56,8 @@ def test_campaign_report_embeds_the_scatter(tmp_path, demo_fmus, scenario_file):
                          stop_time=1.0, name="camp")
     path.write_text(path.read_text() + CAMPAIGN)
     out = tmp_path / "mc"
-    args = Namespace(scenario=str(path), out=str(out), workers=1, scheduler=None, resume=False,
-                     timeout=120.0, stop_time=None, runs=None, seed=None, only=None)
-    assert campaign_report.monte_carlo(args) == 0
+    options = campaign_report.CampaignOptions(out=out, workers=1, timeout_s=120.0)
+    assert campaign_report.monte_carlo(path, options) == 0
     png = out / "plots" / "scatter_y_final_y_max.png"
     from PIL import Image
 

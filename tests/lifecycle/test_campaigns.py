@@ -109,10 +109,9 @@ def test_bad_campaign_options_are_one_line(tmp_path, mc_scenario, capsys, args, 
 
 def test_relative_out_is_absolute_before_it_reaches_the_workers(tmp_path, monkeypatch, mc_scenario):
     monkeypatch.chdir(tmp_path)
-    from argparse import Namespace
     from proxops.master import campaign_report, scenario
     sc = scenario.load(mc_scenario())
-    out = campaign_report._out(Namespace(out="rel/mc"), sc, "mc")
+    out = campaign_report.CampaignOptions(out="rel/mc").folder(sc, "mc")
     assert out.is_absolute() and out == tmp_path / "rel" / "mc"
     specs = campaign.monte_carlo_runs(sc, 2, 1, out)
     assert all(Path(s.out_dir).is_absolute() for s in specs)
