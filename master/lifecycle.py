@@ -69,23 +69,39 @@ def write_json_atomic(path: Path, data):
 
 class _Lock:
     """An flock on a file: held while the process lives, released by the kernel
-    when it dies (so a killed run never leaves a stale lock)."""
+    when it dies (so a killed run never leaves a stale lock). A released lock
+    removes its file, so a finished run leaves none; a killed run's file stays,
+    with its lock free."""
 
     def __init__(self, path: Path):
         self.path = path
         self.fd = None
 
     def acquire(self) -> bool:
-        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
+        while True:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                os.close(fd)
+                return False
+            if self._is_current(fd):
+                break
+            # the holder removed the file between our open and our flock: the lock
+            # we got is on a file nobody else will open; take the current one
             os.close(fd)
-            return False
         os.ftruncate(fd, 0)
         os.write(fd, str(os.getpid()).encode())
         self.fd = fd
         return True
+
+    def _is_current(self, fd) -> bool:
+        try:
+            on_disk = os.stat(self.path)
+        except FileNotFoundError:
+            return False
+        mine = os.fstat(fd)
+        return (mine.st_dev, mine.st_ino) == (on_disk.st_dev, on_disk.st_ino)
 
     def holder(self) -> str:
         try:
@@ -95,6 +111,12 @@ class _Lock:
 
     def release(self):
         if self.fd is not None:
+            # unlink while still holding it: whoever opened the file meanwhile finds
+            # it is no longer the current one (acquire) and retries
+            try:
+                os.unlink(self.path)
+            except OSError:
+                pass
             fcntl.flock(self.fd, fcntl.LOCK_UN)
             os.close(self.fd)
             self.fd = None

@@ -74,6 +74,37 @@ def test_killed_run_never_leaves_the_previous_summary(tmp_path, demo_fmus, scena
     assert s["run_id"] != old["run_id"]
     assert s["completed"] is False and s["reason"] == "running" and s["scenario"] == "long"
     assert not (out / "a.csv").exists()  # the old run's files went when the new one started
+    assert (out / ".proxops.lock").exists()  # a killed run leaves its lock file, free
+
+
+def test_a_finished_run_leaves_no_lock_file(tmp_path, demo_fmus, scenario_file):
+    out = tmp_path / "out"
+    ok = scenario_file(two_instances(demo_fmus), ["a.y -> b.u"], stop_time=0.5, name="ok")
+    s, _ = run_scenario(ok, out_dir=out)
+    assert s["completed"] and not (out / ".proxops.lock").exists()
+    run_scenario(ok, out_dir=out)   # and the folder is still a run folder for the next run
+    assert summary(out)["completed"] and not (out / ".proxops.lock").exists()
+
+
+def test_a_lock_taken_on_a_removed_lock_file_is_not_held(tmp_path):
+    """Open, then the holder releases (removing the file), then flock: that lock is on
+    a file nobody else opens, so acquire takes the current file's instead."""
+    import fcntl
+    import os
+    from proxops.master.lifecycle import _Lock
+    path = tmp_path / ".proxops.lock"
+    first = _Lock(path)
+    assert first.acquire()
+    late = os.open(path, os.O_RDWR)           # a second process's open, before the release
+    assert not _Lock(path).acquire()          # held: refused
+    first.release()
+    assert not path.exists()
+    fcntl.flock(late, fcntl.LOCK_EX | fcntl.LOCK_NB)   # succeeds on the removed file ...
+    assert not _Lock(path)._is_current(late)            # ... which acquire would not accept
+    os.close(late)
+    second = _Lock(path)
+    assert second.acquire() and second._is_current(second.fd) and not _Lock(path).acquire()
+    second.release()
 
 
 def test_failed_rerun_replaces_the_whole_previous_run(tmp_path, demo_fmus, scenario_file):

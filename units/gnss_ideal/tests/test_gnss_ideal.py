@@ -24,12 +24,16 @@ def test_truth_passes_through_exactly_from_time_zero(fmu):
             assert outputs[out] == values[inp].tolist()
 
 
-def test_fix_is_always_valid(fmu):
+def test_fix_is_always_valid_and_tagged_with_the_time_of_its_truth(fmu):
     d = Driven(fmu)
     try:
-        d.initialise()
-        assert d.get("gnss_valid") == [True]
-        d.step(0.0, 1.0)
-        assert d.get("gnss_valid") == [True]
+        t0 = 3.5
+        d.initialise(start_time=t0)
+        assert d.get("gnss_valid") == [True] and d.get("gnss_time") == [t0]
+        for k in range(3):
+            t = t0 + k
+            d.step(t, 1.0)
+            # the truth set before doStep(t, dt) is from t; never the 0 of an untagged fix
+            assert d.get("gnss_valid") == [True] and d.get("gnss_time") == [t]
     finally:
         d.close()
