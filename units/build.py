@@ -9,11 +9,12 @@ Units are found by scanning ``units/*/unit.toml``:
   FMUs whose scripts had the same module name could not live in one process.
   The modelDescription is completed by `UnitSlave.to_xml` (units, structured
   names, ModelStructure) and the build refuses an FMU `fmpy validate` rejects.
-* ``kind = "c"``: the unit's own ``builder(out_dir, force)`` is called.
+* ``kind = "c"``: the unit's own ``builder(out_dir, force)`` is called (it builds
+  through :mod:`proxops.contract.cfmu`, the one C FMU pipeline).
 
 Builds are incremental: a stamp in ``<out>/.stamps/<unit>.json`` records a hash
-of the unit's sources, its slot contract, the shared ``units/common`` code and
-this file; a unit is rebuilt only when that hash changes (or ``force``). An FMU
+of the unit's sources, its slot contract, the shared ``units/common`` code, the
+Python files of ``contract/`` (port parser, SI table) and this file; a unit is rebuilt only when that hash changes (or ``force``). An FMU
 is written to a temporary file and moved into place with ``os.replace``, so
 two processes building at once never leave a half-written FMU behind.
 """
@@ -34,18 +35,19 @@ import time
 import zipfile
 from pathlib import Path
 
+from proxops.contract.cfmu import BuildError  # one error class for every build (C and Python units)
+
 from .fmu_archive import rewrite_members
 from .pythonfmu_backend import BackendPatchError, patch_fmu as patch_backend_fmu
 from .common.contract import UNITS_DIR, ContractError, UnitManifest, contract_path, discover_units
 
 FRAMEWORK_DIR = UNITS_DIR / "common"
+CONTRACT_DIR = UNITS_DIR.parent / "contract"
 # build trees of C units and caches change on every build without changing the unit
 _IGNORED_DIRS = {"tests", "__pycache__", "build", "_build"}
 _IGNORED_SUFFIXES = {".pyc", ".pyo", ".fmu", ".so", ".o"}
 
 
-class BuildError(RuntimeError):
-    """A unit could not be built; the message names the unit and the cause."""
 
 
 def default_out_dir() -> Path:
@@ -77,6 +79,8 @@ def source_hash(manifest: UnitManifest) -> str:
     """Hash of everything an FMU of this unit is built from."""
     digest = hashlib.sha256()
     files = list(_source_files(Path(manifest.directory).resolve())) + list(_source_files(FRAMEWORK_DIR))
+    # the contract package (port parser, SI table) is bundled into and generates the FMU's interface
+    files += [p for p in _source_files(CONTRACT_DIR) if p.suffix == ".py"]
     files.append(Path(__file__).resolve())
     files.append(Path(__file__).with_name("pythonfmu_backend.py").resolve())
     try:
@@ -85,6 +89,7 @@ def source_hash(manifest: UnitManifest) -> str:
         pass   # a slot without a contract (e.g. the plant's own build) is allowed
     for path in dict.fromkeys(files):
         label = path.relative_to(UNITS_DIR) if path.is_relative_to(UNITS_DIR) \
+            else Path("contract", path.relative_to(CONTRACT_DIR)) if path.is_relative_to(CONTRACT_DIR) \
             else path.relative_to(manifest.directory)
         try:
             content = path.read_bytes()

@@ -3,22 +3,16 @@
 FMI 3.0, co-simulation and/or model exchange.
 
 They serve the demo scenario (``proxops run demo``), the master's tests and the
-master benchmark. They are built with the system C compiler against the FMI
-headers shipped inside FMPy, like every C FMU of the project.
+master benchmark. They are built by the one C FMU pipeline of the project
+(:mod:`proxops.contract.cfmu`), like every C FMU of the project.
 """
 from __future__ import annotations
 
 import hashlib
-import os
-import subprocess
-import tempfile
-import zipfile
 from pathlib import Path
 from xml.sax.saxutils import escape
 
-import fmpy
-
-from proxops.contract import si
+from proxops.contract import cfmu, si
 
 HERE = Path(__file__).resolve().parent
 SOURCES = ("models.h", "fmi2_glue.c", "fmi3_glue.c")
@@ -158,28 +152,14 @@ def build(model="decay", fmi="2.0", unit=None, interfaces=("cs",), out_dir=None,
                                  variable_step)
     stamp = hashlib.sha1(md.encode() + b"".join((HERE / s).read_bytes() for s in SOURCES)).hexdigest()
     stamp_file = out_dir / ".stamps" / f"{name}.sha1"
-    if not force and target.exists() and stamp_file.exists() and stamp_file.read_text() == stamp:
+    if not force and cfmu.up_to_date(stamp_file, stamp, [target]):
         return target
-    include = Path(fmpy.__file__).parent / "c-code"
-    with tempfile.TemporaryDirectory() as tmp:
-        so = Path(tmp) / f"{ident}.so"
-        glue = HERE / ("fmi2_glue.c" if tag == "fmi2" else "fmi3_glue.c")
-        cmd = [os.environ.get("CC", "gcc"), "-shared", "-fPIC", "-O2", "-std=c11", "-Wall",
-               "-Wextra", f"-I{include}", f"-I{HERE}", f'-DDEMO_GUID="{guid}"',
-               f"-DDEMO_GAIN={1 if model == 'gain' else 0}", str(glue), "-o", str(so), "-lm"]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise RuntimeError(f"compiling {name} failed:\n{proc.stderr}")
-        platform_dir = "linux64" if tag == "fmi2" else "x86_64-linux"
-        tmp_fmu = Path(tmp) / f"{name}.fmu"
-        with zipfile.ZipFile(tmp_fmu, "w", zipfile.ZIP_DEFLATED) as z:
-            z.writestr("modelDescription.xml", md)
-            z.write(so, f"binaries/{platform_dir}/{ident}.so")
-            for s in SOURCES:
-                z.write(HERE / s, f"sources/{s}")
-        os.replace(tmp_fmu, target)  # atomic: a concurrent reader never sees half a file
-    stamp_file.parent.mkdir(exist_ok=True)
-    stamp_file.write_text(stamp)
+    glue = HERE / ("fmi2_glue.c" if tag == "fmi2" else "fmi3_glue.c")
+    cfmu.build_fmu(target, md, identifier=ident, fmi_version=tag[-1], sources=[glue], include_dirs=[HERE],
+                   defines=[f'DEMO_GUID="{guid}"', f"DEMO_GAIN={1 if model == 'gain' else 0}"],
+                   cflags=("-shared", "-fPIC", "-O2", "-std=c11", "-Wall", "-Wextra"),
+                   files={f"sources/{s}": HERE / s for s in SOURCES})
+    cfmu.write_stamp(stamp_file, stamp)
     return target
 
 

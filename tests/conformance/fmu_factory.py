@@ -1,19 +1,19 @@
 """Build real test FMUs for the conformance tests: a small C FMI 2.0 co-simulation
-FMU compiled with gcc against FMPy's FMI headers, in good and deliberately broken
+FMU compiled by the project's C FMU pipeline (proxops.contract.cfmu), in good and deliberately broken
 variants, and helpers that rewrite an archive (its modelDescription or members).
 """
 from __future__ import annotations
 
-import subprocess
 import zipfile
 from pathlib import Path
 
-import fmpy
 from lxml import etree
+
+from proxops.contract import cfmu
 
 HERE = Path(__file__).parent
 C_SOURCE = HERE / "fmus" / "lag_fmi2.c"
-FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
+CFLAGS = ("-shared", "-fPIC", "-O1", "-std=gnu99", "-Wall")
 GUID = "{8c4e810f-3df3-4a00-8276-176fa3c9f000}"
 MODEL_IDENTIFIER = "lag"
 
@@ -60,25 +60,18 @@ MODEL_DESCRIPTION = f"""<?xml version="1.0" encoding="UTF-8"?>
 """
 
 
-def compile_binary(out: Path, defines: tuple[str, ...] = ()) -> Path:
-    """Compile lag_fmi2.c into a shared library with -D<define> for each variant switch."""
-    cmd = ["gcc", "-shared", "-fPIC", "-O1", "-std=gnu99", "-Wall", f"-I{FMI_HEADERS}",
-           *[f"-D{d}" for d in defines], "-o", str(out), str(C_SOURCE), "-lm"]
-    subprocess.run(cmd, check=True, capture_output=True, text=True)
-    return out
+def compile_binary(out: Path, defines: tuple[str, ...] = (), source: Path = C_SOURCE,
+                   link: tuple[str, ...] = (), libs: tuple[str, ...] = ("m",)) -> Path:
+    """Compile lag_fmi2.c (or a variant ``source``) into a shared library with
+    -D<define> for each variant switch; ``link``: extra linker flags before ``libs``."""
+    return cfmu.compile_library("lag test FMU", [source], out, defines=defines, cflags=CFLAGS + link, libs=libs)
 
 
 def pack_fmu(path: Path, binary: Path, model_description: str | bytes = MODEL_DESCRIPTION,
              extra: dict[str, bytes] | None = None) -> Path:
     """Write an FMU archive with the standard layout."""
-    md = model_description.encode() if isinstance(model_description, str) else model_description
-    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as zf:
-        zf.writestr("modelDescription.xml", md)
-        zf.write(binary, f"binaries/{fmpy.platform}/{MODEL_IDENTIFIER}{fmpy.sharedLibraryExtension}")
-        zf.writestr("sources/lag_fmi2.c", C_SOURCE.read_bytes())
-        for name, data in (extra or {}).items():
-            zf.writestr(name, data)
-    return path
+    return cfmu.pack_fmu(path, model_description, identifier=MODEL_IDENTIFIER, fmi_version=2, library=binary,
+                         files={"sources/lag_fmi2.c": C_SOURCE, **(extra or {})})
 
 
 def edit_model_description(src: Path, dst: Path, edit) -> Path:
@@ -145,7 +138,4 @@ MODEL_DESCRIPTION_FMI3 = """<?xml version="1.0" encoding="UTF-8"?>
 
 def pack_fmi3_static(path: Path, binary: Path, model_description: str = MODEL_DESCRIPTION_FMI3) -> Path:
     """An FMI 3.0 archive for static checks only (the binary is the FMI 2.0 one)."""
-    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as zf:
-        zf.writestr("modelDescription.xml", model_description)
-        zf.write(binary, f"binaries/{fmpy.platform_tuple}/{MODEL_IDENTIFIER}{fmpy.sharedLibraryExtension}")
-    return path
+    return cfmu.pack_fmu(path, model_description, identifier=MODEL_IDENTIFIER, fmi_version=3, library=binary)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import stat
-import subprocess
 import zipfile
 
 import fmpy
@@ -169,9 +168,7 @@ def test_no_code_of_a_refused_fmu_runs(tmp_path):
     source.write_text(f'#include <stdio.h>\n__attribute__((constructor)) static void ran(void) '
                       f'{{ FILE *f = fopen("{marker}", "w"); if (f) fclose(f); }}\n'
                       + fmu_factory.C_SOURCE.read_text())
-    binary = tmp_path / "ctor.so"
-    subprocess.run(["gcc", "-shared", "-fPIC", "-std=gnu99", f"-I{fmu_factory.FMI_HEADERS}", "-o",
-                    str(binary), str(source), "-lm"], check=True, capture_output=True)
+    binary = fmu_factory.compile_binary(tmp_path / "ctor.so", source=source)
     benign = fmu_factory.pack_fmu(tmp_path / "benign.fmu", binary)
     hostile = fmu_factory.pack_fmu(tmp_path / "hostile.fmu", binary,
                                    extra={"../outside.txt": b"zip-slip"})

@@ -5,13 +5,11 @@ state with initial="calculated" missing from InitialUnknowns, names outside the
 structured-name grammar, no units."""
 import math
 import os
-import subprocess
-import zipfile
 from pathlib import Path
 
-import fmpy
 import pytest
 
+from proxops.contract import cfmu
 from proxops.master.conformance import check_fmu
 from proxops.master.runner import run_scenario
 
@@ -36,18 +34,11 @@ def casadi_fmu(tmp_path_factory) -> Path:
         files = dae.export_fmu()
     finally:
         os.chdir(cwd)
-    include = Path(fmpy.__file__).parent / "c-code"
-    so = d / "lag.so"
-    subprocess.run(["gcc", "-shared", "-fPIC", "-O2", f"-I{include}", f"-I{src}",
-                    str(src / "lag.c"), str(src / "lag_wrap.c"), "-o", str(so), "-lm"], check=True)
-    fmu = d / "lag.fmu"
-    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
-        z.write(src / "modelDescription.xml", "modelDescription.xml")
-        z.write(so, "binaries/x86_64-linux/lag.so")
-        for name, where in files.items():
-            if where.startswith("sources/"):
-                z.write(src / name, where)
-    return fmu
+    # CasADi writes the C code and the modelDescription; the project's pipeline compiles and packs
+    return cfmu.build_fmu(d / "lag.fmu", (src / "modelDescription.xml").read_bytes(), identifier="lag",
+                          fmi_version=3, sources=[src / "lag.c", src / "lag_wrap.c"], include_dirs=[src],
+                          cflags=("-shared", "-fPIC", "-O2"),
+                          files={where: src / name for name, where in files.items() if where.startswith("sources/")})
 
 
 def test_casadi_model_exchange_fmu_runs_in_the_master(tmp_path, casadi_fmu, demo_fmus, scenario_file):

@@ -1,20 +1,18 @@
 """Builders of the foreign units the exchange tests plug into our scenarios: FMUs
 made the way a partner would make them, with none of the project's unit code.
 
-* ``build_imu_c``: an IMU in plain C (FMI 2.0) compiled here with gcc against
-  FMPy's copy of the FMI 2.0 headers; its own names, its gyro in deg/s.
+* ``build_imu_c``: an IMU in plain C (FMI 2.0, its own hand-written FMI
+  functions) compiled by the project's C FMU pipeline (proxops.contract.cfmu);
+  its own names, its gyro in deg/s.
 * ``build_controller_fmi3``: a pythonfmu3 (FMI 3.0) controller with Float64
   array ports in deg and kN (fmus/foreign_ctl3.py), packed with the build-time
   numpy fix of ``proxops.units.build.build_pythonfmu3``.
 """
 from __future__ import annotations
 
-import subprocess
-import zipfile
 from pathlib import Path
 
-import fmpy
-
+from proxops.contract import cfmu
 from proxops.units.build import build_pythonfmu3
 
 HERE = Path(__file__).parent / "fmus"
@@ -65,17 +63,10 @@ def _imu_model_description() -> str:
 
 
 def build_imu_c(out_dir: Path) -> Path:
-    out_dir.mkdir(parents=True, exist_ok=True)
-    lib = out_dir / f"partner_imu{fmpy.sharedLibraryExtension}"
-    headers = Path(fmpy.__file__).parent / "c-code"
-    subprocess.run(["gcc", "-shared", "-fPIC", "-O1", "-std=c99", "-Wall", "-Werror", f"-I{headers}",
-                    "-o", str(lib), str(HERE / "imu_c.c")], check=True, capture_output=True, text=True)
-    fmu = out_dir / "partner_imu.fmu"
-    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as zf:
-        zf.writestr("modelDescription.xml", _imu_model_description())
-        zf.write(lib, f"binaries/{fmpy.platform}/partner_imu{fmpy.sharedLibraryExtension}")
-        zf.write(HERE / "imu_c.c", "sources/imu_c.c")
-    return fmu
+    return cfmu.build_fmu(out_dir / "partner_imu.fmu", _imu_model_description(), identifier="partner_imu",
+                          fmi_version=2, sources=[HERE / "imu_c.c"], libs=(),
+                          cflags=("-shared", "-fPIC", "-O1", "-std=c99", "-Wall", "-Werror"),
+                          files={"sources/imu_c.c": HERE / "imu_c.c"})
 
 
 def build_controller_fmi3(out_dir: Path, **constants) -> Path:

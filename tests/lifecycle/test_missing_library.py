@@ -3,11 +3,11 @@ the file and the instance, exit 2, and a relative --out still gets its summary
 (FMPy changes the working directory while it loads a binary)."""
 import json
 import os
-import subprocess
 import sys
 from pathlib import Path
 
 from lifecycle_helpers import one_line
+from proxops.contract import cfmu
 from proxops.master import cli
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "conformance"))
@@ -16,12 +16,10 @@ import fmu_factory  # noqa: E402
 
 def _fmu_needing_a_missing_library(d: Path) -> Path:
     (d / "dep.c").write_text("int proxops_dep(void) { return 1; }\n")
-    subprocess.run(["gcc", "-shared", "-fPIC", "-o", str(d / "libproxopsdep.so"), str(d / "dep.c")],
-                   check=True)
-    binary = d / "lag.so"
-    subprocess.run(["gcc", "-shared", "-fPIC", "-O1", "-std=gnu99", f"-I{fmu_factory.FMI_HEADERS}",
-                    "-o", str(binary), str(fmu_factory.C_SOURCE), f"-L{d}",
-                    "-Wl,--no-as-needed", "-lproxopsdep", "-lm"], check=True)
+    cfmu.compile_library("dependency", [d / "dep.c"], d / "libproxopsdep.so", cflags=("-shared", "-fPIC"),
+                         libs=())
+    binary = fmu_factory.compile_binary(d / "lag.so", link=(f"-L{d}", "-Wl,--no-as-needed"),
+                                        libs=("proxopsdep", "m"))
     fmu = fmu_factory.pack_fmu(d / "needs_dep.fmu", binary)
     (d / "libproxopsdep.so").unlink()  # the FMU does not carry it, and it is nowhere else
     return fmu

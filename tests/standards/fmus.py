@@ -1,5 +1,5 @@
-"""Small C FMUs for the standard's corners, compiled at test time with the system
-C compiler against the FMI 2.0 / 3.0 headers that FMPy ships.
+"""Small C FMUs for the standard's corners, compiled at test time by the project's
+C FMU pipeline (proxops.contract.cfmu).
 
 Each FMU is one C source in ``c/`` (plus ``c/stubs.c``, weak fallbacks for the
 functions a model does not need) and a modelDescription written here.
@@ -7,15 +7,14 @@ functions a model does not need) and a modelDescription written here.
 from __future__ import annotations
 
 import hashlib
-import subprocess
 import zipfile
 from pathlib import Path
 
-import fmpy
+from proxops.contract import cfmu
 
 HERE = Path(__file__).parent
 C_DIR = HERE / "c"
-FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
+CFLAGS = ("-shared", "-fPIC", "-O1", "-std=gnu99", "-Wall", "-Wno-unused-function")
 
 
 def guid(name: str) -> str:
@@ -32,21 +31,10 @@ def build(out_dir: Path, name: str, source: str, model_description: str, fmi3: b
     identifier = identifier or name
     token = guid(name)
     md = model_description.replace("{guid}", token).replace("{id}", identifier)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    so = out_dir / f"{name}{fmpy.sharedLibraryExtension}"
-    cmd = ["gcc", "-shared", "-fPIC", "-O1", "-std=gnu99", "-Wall", "-Wno-unused-function",
-           f"-I{FMI_HEADERS}", f'-DMODEL_GUID="{token}"', *(["-DFMI3"] if fmi3 else []),
-           *[f"-D{d}" for d in defines], "-o", str(so), str(C_DIR / source), str(C_DIR / "stubs.c"),
-           "-lm"]
-    subprocess.run(cmd, check=True, capture_output=True, text=True)
-    path = out_dir / f"{name}.fmu"
-    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as zf:
-        zf.writestr("modelDescription.xml", md)
-        platform = fmpy.platform_tuple if fmi3 else fmpy.platform
-        zf.write(so, f"binaries/{platform}/{identifier}{fmpy.sharedLibraryExtension}")
-        zf.write(C_DIR / source, f"sources/{source}")
-    so.unlink()
-    return path
+    return cfmu.build_fmu(out_dir / f"{name}.fmu", md, identifier=identifier, fmi_version=3 if fmi3 else 2,
+                          sources=[C_DIR / source, C_DIR / "stubs.c"], cflags=CFLAGS,
+                          defines=[f'MODEL_GUID="{token}"', *(["FMI3"] if fmi3 else []), *defines],
+                          files={f"sources/{source}": C_DIR / source})
 
 
 BALL_2 = """<?xml version="1.0" encoding="UTF-8"?>

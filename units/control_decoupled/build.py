@@ -8,18 +8,15 @@ FMPy; the result is zipped into ``control_decoupled.fmu``.
 """
 from __future__ import annotations
 
-import hashlib
-import os
 import re
 import shutil
-import subprocess
 import tempfile
 import uuid
-import zipfile
 from pathlib import Path
 from xml.sax.saxutils import escape
 
-from proxops.contract import si
+from proxops.contract import cfmu, si
+from proxops.contract.cfmu import BuildError
 from proxops.units.common.contract import find_contract
 
 from . import law
@@ -28,6 +25,7 @@ HERE = Path(__file__).resolve().parent
 MODEL_ID = "control_decoupled"
 FMU_NAME = f"{MODEL_ID}.fmu"
 DEFAULT_STEP_S = 0.02
+CFLAGS = ("-shared", "-fPIC", "-O2", "-std=c11", "-Wall", "-Wno-unused-function", "-fvisibility=hidden")
 
 
 BUILD_DESCRIPTION = f"""<?xml version="1.0" encoding="UTF-8"?>
@@ -44,8 +42,6 @@ BUILD_DESCRIPTION = f"""<?xml version="1.0" encoding="UTF-8"?>
 """
 
 
-class BuildError(RuntimeError):
-    pass
 
 
 def _variables():
@@ -183,20 +179,10 @@ def stubs_source(glue_c: str, include_dir: Path) -> str:
 
 
 def _sources_digest() -> str:
-    h = hashlib.sha256()
     # the law's input layout is the control contract's: a contract change rebuilds
     contract = Path(find_contract("control").path)
-    for p in sorted([HERE / "law.py", HERE / "build.py", contract, *sorted((HERE / "src").glob("*"))]):
-        h.update(p.read_bytes())
-    return h.hexdigest()
-
-
-def _fmi3_include_dir() -> Path:
-    import fmpy
-    inc = Path(fmpy.__file__).parent / "c-code"
-    if not (inc / "fmi3Functions.h").exists():
-        raise BuildError(f"FMI 3.0 headers not found in the installed FMPy ({inc})")
-    return inc
+    return cfmu.digest(*sorted([HERE / "law.py", HERE / "build.py", contract, Path(cfmu.__file__),
+                                *sorted((HERE / "src").glob("*"))]))
 
 
 def build(out_dir: Path, force: bool = False) -> list[Path]:
@@ -205,39 +191,21 @@ def build(out_dir: Path, force: bool = False) -> list[Path]:
     target = out_dir / FMU_NAME
     digest = _sources_digest()
     stamp = out_dir / f".{MODEL_ID}.digest"
-    if not force and target.exists() and stamp.exists() and stamp.read_text() == digest:
+    if not force and cfmu.up_to_date(stamp, digest, [target]):
         return [target]
     rows = _variables()
     token = "{" + str(uuid.UUID(digest[:32])) + "}"
-    cc = shutil.which(os.environ.get("CC", "gcc"))
-    if cc is None:
-        raise BuildError("no C compiler (gcc) found to build the decoupled controller")
     with tempfile.TemporaryDirectory(prefix="control_decoupled_") as tmp:
-        tmp = Path(tmp)
-        src = tmp / "sources"
+        src = Path(tmp) / "sources"
         law.generate(src)
         (src / "layout.h").write_text(layout_header(rows))
         (src / "token.h").write_text(f'#define INSTANTIATION_TOKEN "{token}"\n')
         shutil.copy(HERE / "src" / "fmu3.c", src / "fmu3.c")
-        include = _fmi3_include_dir()
-        (src / "stubs.c").write_text(stubs_source((src / "fmu3.c").read_text(), include))
-        binary = tmp / "binaries" / "x86_64-linux" / f"{MODEL_ID}.so"
-        binary.parent.mkdir(parents=True)
-        cmd = [cc, "-shared", "-fPIC", "-O2", "-std=c11", "-Wall", "-Wno-unused-function",
-               f"-I{include}", f"-I{src}", "-fvisibility=hidden",
-               str(src / "fmu3.c"), str(src / "stubs.c"), str(src / "decoupled_gen.c"),
-               "-o", str(binary), "-lm"]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise BuildError(f"compiling {MODEL_ID} failed:\n{' '.join(cmd)}\n{proc.stderr}")
+        (src / "stubs.c").write_text(stubs_source((src / "fmu3.c").read_text(), cfmu.fmi_headers()))
         (src / "buildDescription.xml").write_text(BUILD_DESCRIPTION)
-        (tmp / "modelDescription.xml").write_text(model_description(rows, token))
-        partial = target.with_suffix(".fmu.part")
-        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
-            z.write(tmp / "modelDescription.xml", "modelDescription.xml")
-            z.write(binary, f"binaries/x86_64-linux/{MODEL_ID}.so")
-            for f in sorted(src.iterdir()):
-                z.write(f, f"sources/{f.name}")
-        partial.replace(target)
-    stamp.write_text(digest)
+        cfmu.build_fmu(target, model_description(rows, token), identifier=MODEL_ID, fmi_version=3,
+                       sources=[src / "fmu3.c", src / "stubs.c", src / "decoupled_gen.c"],
+                       include_dirs=[src], cflags=CFLAGS,
+                       files={f"sources/{f.name}": f for f in sorted(src.iterdir())})
+    cfmu.write_stamp(stamp, digest)
     return [target]

@@ -10,15 +10,13 @@ points (``src/debug_api.c``) for the tests and the benchmark.
 """
 from __future__ import annotations
 
-import hashlib
 import os
-import platform
 import shutil
-import subprocess
-import sys
 import tempfile
-import zipfile
 from pathlib import Path
+
+from proxops.contract import cfmu
+from proxops.contract.cfmu import BuildError  # noqa: F401  (the pipeline's one error class)
 
 HERE = Path(__file__).resolve().parent
 SRC = HERE / "src"
@@ -33,47 +31,11 @@ CFLAGS += os.environ.get("PROXOPS_PLANT_CFLAGS", "").split()
 FMUS = {2: "plant_fmi2", 3: "plant_fmi3"}
 
 
-class BuildError(RuntimeError):
-    pass
-
-
-def _fmi_headers() -> Path:
-    import fmpy
-    path = Path(fmpy.__file__).resolve().parent / "c-code"
-    if not (path / "fmi2Functions.h").exists() or not (path / "fmi3Functions.h").exists():
-        raise BuildError(f"FMI headers not found in the installed FMPy package ({path.name}/ of fmpy)")
-    return path
-
-
-def _platform(fmi_version: int) -> tuple[str, str]:
-    """(binaries folder, shared library suffix) for this machine."""
-    machine = platform.machine().lower()
-    if sys.platform.startswith("linux") and machine in ("x86_64", "amd64"):
-        return ("linux64" if fmi_version == 2 else "x86_64-linux"), ".so"
-    if sys.platform.startswith("linux") and machine in ("aarch64", "arm64") and fmi_version == 3:
-        return "aarch64-linux", ".so"
-    if sys.platform == "darwin":
-        return ("darwin64" if fmi_version == 2 else f"{'aarch64' if machine == 'arm64' else 'x86_64'}-darwin"), ".dylib"
-    raise BuildError(f"plant build: unsupported platform {sys.platform}/{machine}")
-
-
-def _compiler() -> str:
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if not cc:
-        raise BuildError("plant build: no C compiler found (set CC or install gcc)")
-    return cc
-
-
 def _inputs_hash(extra: str) -> str:
     from proxops.units.common import spacecraft
-    h = hashlib.sha256()
-    files = sorted(SRC.glob("*.[ch]")) + [HERE / "variables.py", HERE / "build.py", Path(spacecraft.__file__)]
-    for f in files:
-        h.update(f.name.encode())
-        h.update(f.read_bytes())
-    h.update(" ".join(CFLAGS).encode())
-    h.update(extra.encode())
-    return h.hexdigest()
+    files = sorted(SRC.glob("*.[ch]")) + [HERE / "variables.py", HERE / "build.py", Path(spacecraft.__file__),
+                                          Path(cfmu.__file__)]
+    return cfmu.digest(*files, " ".join(CFLAGS), extra)
 
 
 def _generate(gen_dir: Path) -> None:
@@ -82,12 +44,8 @@ def _generate(gen_dir: Path) -> None:
     (gen_dir / "variables.h").write_text(variables.c_header())
 
 
-def _compile(sources: list[Path], output: Path, gen_dir: Path, defines: list[str]) -> None:
-    cmd = [_compiler(), *CFLAGS, f"-I{gen_dir}", f"-I{SRC}", f"-I{_fmi_headers()}",
-           *[f"-D{d}" for d in defines], *map(str, sources), "-o", str(output), "-lm"]
-    res = subprocess.run(cmd, capture_output=True, text=True)
-    if res.returncode != 0:
-        raise BuildError(f"plant build: compiling {output.name} failed:\n{res.stderr[-4000:]}")
+def _compile(sources: list[Path], output: Path, gen_dir: Path) -> None:
+    cfmu.compile_library("plant", sources, output, include_dirs=[gen_dir, SRC], cflags=CFLAGS)
 
 
 def _fmu_sources(version: int) -> list[str]:
@@ -95,47 +53,38 @@ def _fmu_sources(version: int) -> list[str]:
     return MODEL_SOURCES + ["glue.c", f"fmi{version}_glue.c"]
 
 
-def _pack(fmu: Path, version: int, library: Path, binaries: str, gen_dir: Path) -> None:
+def _pack(fmu: Path, version: int, library: Path, gen_dir: Path) -> None:
     from . import variables
     ident, sources = FMUS[version], _fmu_sources(version)
     md = (variables.model_description_fmi2(ident, sources) if version == 2
           else variables.model_description_fmi3(ident))
-    tmp = fmu.with_suffix(".fmu.tmp")
-    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr("modelDescription.xml", md)
-        z.write(library, f"binaries/{binaries}/{library.name}")
-        z.write(HERE / "README.md", "documentation/README.md")
-        # source distribution: a tool on another platform can compile the FMU
-        for name in sources:
-            z.write(SRC / name, f"sources/{name}")
-        for header in sorted(SRC.glob("*.h")):
-            z.write(header, f"sources/{header.name}")
-        z.write(gen_dir / "variables.h", "sources/variables.h")
-        if version == 3:
-            z.writestr("sources/buildDescription.xml", variables.build_description_fmi3(ident, sources))
-    tmp.replace(fmu)
+    # source distribution: a tool on another platform can compile the FMU
+    files = {"documentation/README.md": HERE / "README.md"}
+    files.update({f"sources/{name}": SRC / name for name in sources})
+    files.update({f"sources/{h.name}": h for h in sorted(SRC.glob("*.h"))})
+    files["sources/variables.h"] = gen_dir / "variables.h"
+    if version == 3:
+        files["sources/buildDescription.xml"] = variables.build_description_fmi3(ident, sources)
+    cfmu.pack_fmu(fmu, md, identifier=ident, fmi_version=version, library=library, files=files)
 
 
 def build(out_dir: Path, force: bool = False) -> list[Path]:
     """Build fmus/plant_fmi2.fmu and plant_fmi3.fmu into out_dir; returns their paths."""
-    from . import variables
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     fmus = [out_dir / f"{FMUS[v]}.fmu" for v in (2, 3)]
     stamp = out_dir / ".plant.stamp"
     digest = _inputs_hash("fmu")
-    if not force and stamp.exists() and stamp.read_text() == digest and all(f.exists() for f in fmus):
+    if not force and cfmu.up_to_date(stamp, digest, fmus):
         return fmus
     with tempfile.TemporaryDirectory(prefix="plant-build-") as tmp:
         tmp = Path(tmp)
         _generate(tmp)
         for version, fmu in zip((2, 3), fmus):
-            ident = FMUS[version]
-            binaries, suffix = _platform(version)
-            lib = tmp / f"{ident}{suffix}"
-            _compile([SRC / f for f in _fmu_sources(version)], lib, tmp, [])
-            _pack(fmu, version, lib, binaries, tmp)
-    stamp.write_text(digest)
+            lib = tmp / cfmu.library_name(FMUS[version])
+            _compile([SRC / f for f in _fmu_sources(version)], lib, tmp)
+            _pack(fmu, version, lib, tmp)
+    cfmu.write_stamp(stamp, digest)
     return fmus
 
 
@@ -146,14 +95,14 @@ def build_debug_library(out_dir: Path, force: bool = False) -> Path:
     digest = _inputs_hash("debug")
     # One file name per content: a library that is loaded (by this process or a
     # concurrent one) is never overwritten -- writing over a mapped .so crashes its user.
-    lib = out_dir / (f"libplant_debug-{digest[:16]}" + _platform(2)[1])
+    lib = out_dir / cfmu.library_name(f"libplant_debug-{digest[:16]}")
     if not force and lib.exists():
         return lib
     with tempfile.TemporaryDirectory(prefix="plant-dbg-") as tmp:
         tmp = Path(tmp)
         _generate(tmp)
         built = tmp / lib.name
-        _compile([SRC / s for s in MODEL_SOURCES] + [SRC / "debug_api.c"], built, tmp, [])
+        _compile([SRC / s for s in MODEL_SOURCES] + [SRC / "debug_api.c"], built, tmp)
         staged = out_dir / (lib.name + f".{os.getpid()}.tmp")
         shutil.copy2(built, staged)
         os.replace(staged, lib)  # atomic, new inode
