@@ -33,7 +33,8 @@ def _machine() -> dict:
     except OSError:
         pass
     return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
-            "platform": platform.platform()}
+            "platform": platform.platform(),
+            "load_average_1min": os.getloadavg()[0]}  # other jobs inflate the wall times
 
 
 def _fmpy_loop(decay, gain, n_steps: int, h: float) -> float:
@@ -70,7 +71,22 @@ def _fmpy_loop(decay, gain, n_steps: int, h: float) -> float:
     return elapsed / n_steps * 1e6
 
 
-def _master(decay, gain, n_steps: int, h: float, record: bool) -> float:
+def _cpu_s(pids=()) -> float:
+    """CPU time of this process and of the given children (isolated FMUs' hosts,
+    read from /proc): the cost of isolation without the wait for a core, which
+    dominates wall times on a loaded machine."""
+    total = time.process_time()
+    tick = os.sysconf("SC_CLK_TCK")
+    for pid in pids:
+        try:
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+            total += (int(fields[11]) + int(fields[12])) / tick  # utime, stime
+        except (OSError, IndexError, ValueError):
+            pass
+    return total
+
+
+def _master(decay, gain, n_steps: int, h: float, record: bool, isolated=(), cpu=False):
     from .engine import Master
     from .recorder import Recorder
     from .scenario import from_dict
@@ -78,21 +94,25 @@ def _master(decay, gain, n_steps: int, h: float, record: bool) -> float:
 
     with tempfile.TemporaryDirectory() as tmp:
         data = {"scenario": {"name": "bench", "stop_time": n_steps * h},
-                "instance": {"a": {"fmu": str(decay), "step": h},
-                             "b": {"fmu": str(gain), "step": h}},
+                "instance": {"a": {"fmu": str(decay), "step": h, "isolate": "a" in isolated},
+                             "b": {"fmu": str(gain), "step": h, "isolate": "b" in isolated}},
                 "connections": ["a.y -> b.u"]}
         sc = from_dict(data, Path(tmp) / "bench.toml")
         system = System(sc)
         rec = Recorder(tmp) if record else None
         master = Master(system, recorder=rec)
         master.initialize()
-        t0 = time.perf_counter()
+        hosts = [n.instance._proc.pid for n in system.nodes.values()
+                 if getattr(n.instance, "isolated", False)]
+        c0, t0 = _cpu_s(hosts), time.perf_counter()
         master.step_until(sc.stop_ticks)
-        elapsed = time.perf_counter() - t0
+        elapsed, used = time.perf_counter() - t0, _cpu_s(hosts) - c0
         master.terminate()
         if rec:
             rec.close()
         system.close()
+    if cpu:
+        return elapsed / n_steps * 1e6, used / n_steps * 1e6
     return elapsed / n_steps * 1e6
 
 
@@ -176,6 +196,11 @@ def bench_master(n_steps: int = 100_000) -> dict:
         raw = min(_fmpy_loop(decay, gain, n_steps, h) for _ in range(3))
         plain = min(_master(decay, gain, n_steps, h, False) for _ in range(3))
         recorded = min(_master(decay, gain, n_steps, h, True) for _ in range(2))
+        # isolate = true: one round trip to the FMU's host process per step and instance
+        n_iso = min(n_steps, 20_000)
+        iso = {k: min((_master(decay, gain, n_iso, h, False, names, cpu=True) for _ in range(2)),
+                      key=lambda wc: wc[0])
+               for k, names in (("none", ()), ("one", ("a",)), ("both", ("a", "b")))}
         for name, fn in (("libcosimpy", _libcosim), ("ecospy", _ecos)):
             value, err = _try(fn, decay, gain, n_steps, h)
             if value is None:
@@ -189,9 +214,17 @@ def bench_master(n_steps: int = 100_000) -> dict:
            "macro_steps": n_steps, "machine": _machine(),
            "us_per_step": {"fmpy_hand_loop": raw, "proxops_no_recording": plain,
                            "proxops_recording_every_step": recorded,
+                           "proxops_one_instance_isolated": iso["one"][0],
+                           "proxops_both_instances_isolated": iso["both"][0],
                            **{f"{k}_no_recording": v for k, v in others.items()}},
            "ratio_to_fmpy_loop": {"no_recording": plain / raw, "recording": recorded / raw,
                                   **{k: v / raw for k, v in others.items()}},
+           # per step and isolated instance, both FMUs isolated against none
+           "isolation_us_per_instance_step": (iso["both"][0] - iso["none"][0]) / 2,
+           "isolation_cpu_us_per_instance_step": (iso["both"][1] - iso["none"][1]) / 2,
+           "cpu_us_per_step": {"proxops_no_recording": iso["none"][1],
+                               "proxops_one_instance_isolated": iso["one"][1],
+                               "proxops_both_instances_isolated": iso["both"][1]},
            "unavailable": notes,
            "note": "best of repeated runs in one process; other masters run once"}
     if single:
@@ -200,7 +233,7 @@ def bench_master(n_steps: int = 100_000) -> dict:
     return res
 
 
-def bench_scenario(ref, repeat=3, stop_time=None, sets=(), replaces=()) -> dict:
+def bench_scenario(ref, repeat=3, stop_time=None, sets=(), replaces=(), isolated=()) -> dict:
     """Real-time factor of a scenario and where its wall time goes (median of runs)."""
     import statistics
 
@@ -210,7 +243,8 @@ def bench_scenario(ref, repeat=3, stop_time=None, sets=(), replaces=()) -> dict:
         for k in range(repeat):
             summary, result = run_scenario(ref, out_dir=Path(tmp) / f"r{k}", timing=True,
                                            overrides={"stop_time": stop_time, "sets": list(sets),
-                                                      "replaces": list(replaces)})
+                                                      "replaces": list(replaces),
+                                                      "isolated": list(isolated)})
             if result.error is not None:
                 raise result.error
             runs.append(summary)
@@ -226,7 +260,8 @@ def bench_scenario(ref, repeat=3, stop_time=None, sets=(), replaces=()) -> dict:
             "fmu_time_s": {n: med(t["fmu_time_s"][n] for t in tm) for n in names},
             "master_and_recording_s": med(t["master_and_recording_s"] for t in tm),
             "master_share_of_stepping": med(t["master_and_recording_s"] / t["stepping_s"] for t in tm),
-            "overrides": {"sets": list(sets), "replaces": list(replaces), "stop_time": stop_time}}
+            "overrides": {"sets": list(sets), "replaces": list(replaces), "stop_time": stop_time,
+                          "isolated": list(isolated)}}
 
 
 def bench_scaling(ref_fast: str, quick: bool = False, stops=None, intervals=None,
@@ -415,7 +450,8 @@ def bench_all(quick: bool = False, declared: dict | None = None) -> dict:
 
 
 def _print_machine(m: dict) -> None:
-    print(f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}")
+    print(f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}, "
+          f"load {m['load_average_1min']:.1f}")
 
 
 def _write_json(path, res: dict) -> None:
@@ -430,6 +466,8 @@ def _print_all(res: dict) -> None:
         print(f"  {k:<34} {v:8.2f} µs")
     for k, v in ms["ratio_to_fmpy_loop"].items():
         print(f"  ratio {k:<28} {v:8.3f}")
+    print(f"  isolation per step and isolated instance {ms['isolation_us_per_instance_step']:8.2f} µs "
+          f"wall, {ms['isolation_cpu_us_per_instance_step']:.2f} µs CPU")
     for k, v in ms.get("unavailable", {}).items():
         print(f"  {k}: not measured ({v}; pip install -e '.[bench]')")
     print("\nreal-time factors (median):")
@@ -500,7 +538,8 @@ def main(args) -> int:
     elif args.what == "scenario":
         if not args.name:
             raise SystemExit("error: proxops bench scenario NAME")
-        res = bench_scenario(args.name, args.repeat, args.stop_time, args.sets, args.replaces)
+        res = bench_scenario(args.name, args.repeat, args.stop_time, args.sets, args.replaces,
+                             args.isolated)
         print(f"{res['benchmark']}: {res['sim_time_s']:.1f} s simulated, median of {res['runs']} runs")
         _print_machine(res["machine"])
         print(f"  real-time factor {res['real_time_factor']:.2f} (wall {res['wall_time_s']:.2f} s, "
@@ -522,6 +561,11 @@ def main(args) -> int:
         print(f"  ratio {k:<26} {v:8.3f}")
     for k, v in res.get("single_fmu_us_per_step", {}).items():
         print(f"  one FMU, {k:<23} {v:8.2f} µs/step")
+    for k, v in res["cpu_us_per_step"].items():
+        print(f"  CPU (all processes) {k:<32} {v:8.2f} µs/step")
+    print(f"  isolation per step and isolated instance (one round trip to its host process): "
+          f"{res['isolation_us_per_instance_step']:.1f} µs wall, "
+          f"{res['isolation_cpu_us_per_instance_step']:.1f} µs CPU")
     for k, v in res["unavailable"].items():
         print(f"  {k}: not measured ({v})")
     if args.json:

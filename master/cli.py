@@ -30,7 +30,8 @@ def _add_overrides(p):
 
 def _overrides(args):
     return dict(sets=args.sets, replaces=args.replaces, maps=args.maps, stop_time=args.stop_time,
-                seed=args.seed)
+                seed=args.seed, isolate=not getattr(args, "no_isolate", False),
+                isolated=getattr(args, "isolated", []))
 
 
 def cmd_run(args):
@@ -39,7 +40,11 @@ def cmd_run(args):
     crash_file = os.environ.get("PROXOPS_CRASH_FILE")
     if crash_file:  # set by an isolating parent: where the Python stack goes on a crash
         import faulthandler
+
+        from . import fmu
+        from .lifecycle import CallNote
         faulthandler.enable(file=open(crash_file, "w"), all_threads=False)
+        fmu.CALL_NOTE = CallNote(crash_file + ".where")
     from .runner import run_scenario
     post = None
     if not args.no_report:
@@ -97,7 +102,6 @@ def _run_isolated(args) -> int:
     """``run --isolate``: the run in a child process, so that a crash inside an FMU's
     code (a segfault) ends the child, not this process -- which then finishes the
     child's MCAP, writes its summary and prints one line."""
-    import re
     import signal
     import subprocess
     import tempfile
@@ -129,11 +133,8 @@ def _run_isolated(args) -> int:
         from .lifecycle import RunTemp
         RunTemp.sweep_stale(Path(tempfile.gettempdir()))  # the dead child's extracted FMUs
         name = signal.Signals(-code).name
-        frames = re.findall(r'File "([^"]+)", line \d+ in (\w+)', Path(crash_file).read_text())
-        call = next((_CALLS[f] for _, f in frames if f in _CALLS), None)
-        inside = f", in {call}" if call else ""
+        why = _crash_reason(crash_file, name)
         mcap = Path(out) / "run.mcap"
-        why = f"the run process died with {name} (a crash inside an FMU's code{inside})"
         res = recover(mcap, why=why) if mcap.exists() else {"last_s": None}
         if not mcap.exists():
             reach = ""
@@ -145,6 +146,28 @@ def _run_isolated(args) -> int:
         return 1
     finally:
         os.unlink(crash_file)
+        Path(crash_file + ".where").unlink(missing_ok=True)
+
+
+def _crash_reason(crash_file: str, signame: str) -> str:
+    """Why the run process died, naming the instance, the call and the time it was
+    in: the call from its Python stack (faulthandler), the instance and the time
+    from the call note it kept (lifecycle.CallNote) -- used only when the stack
+    shows the crash inside an FMU call, where the note is current."""
+    import re
+
+    from .lifecycle import CallNote
+    frames = re.findall(r'File "([^"]+)", line \d+ in (\w+)', Path(crash_file).read_text())
+    call = next((_CALLS[f] for _, f in frames if f in _CALLS), None)
+    where = None
+    if call is not None and Path(crash_file + ".where").exists():
+        where = CallNote(crash_file + ".where", create=False).read()
+    if where is None:
+        inside = f", in {call}" if call else ""
+        return f"the run process died with {signame} (a crash inside an FMU's code{inside})"
+    instance, noted_call, t = where
+    return str(ProxopsError(f"the run process died with {signame} (a crash inside the FMU's "
+                            "code)", instance=instance, call=noted_call, time_s=t))
 
 
 _MARKS = {"pass": "PASS", "fail": "FAIL"}
@@ -290,6 +313,12 @@ def build_parser():
     r.add_argument("--isolate", action="store_true",
                    help="run in a child process: a crash inside an FMU becomes a message, a "
                         "finished MCAP and a summary instead of ending proxops")
+    r.add_argument("--no-isolate", action="store_true",
+                   help="run every FMU in one process, also a foreign FMU given with --replace "
+                        "(isolated by default) and instances with isolate = true")
+    r.add_argument("--isolate-instance", dest="isolated", action="append", default=[],
+                   metavar="INST", help="run this instance's FMU in a process of its own, as "
+                                        "isolate = true in the scenario would")
     r.add_argument("--timeout", type=float, default=None, metavar="S",
                    help="stop the run after S s of wall time (summary and MCAP kept; exit 1)")
     r.add_argument("--call-timeout", type=float, default=None, metavar="S",
@@ -364,6 +393,8 @@ def build_parser():
     be.add_argument("--stop-time", type=float, default=None, help="scenario: shorten the runs")
     be.add_argument("--set", dest="sets", action="append", default=[], metavar="INST.VAR=VALUE")
     be.add_argument("--replace", dest="replaces", action="append", default=[], metavar="INST=FMU|UNIT")
+    be.add_argument("--isolate-instance", dest="isolated", action="append", default=[],
+                    metavar="INST", help="scenario: run this instance isolated (the cost of isolation)")
     be.add_argument("--json", default=None, help="also write the figures to this JSON file")
     be.add_argument("--quick", action="store_true", help="all: shorter runs (a trial, not the figures)")
     be.set_defaults(func=cmd_bench)

@@ -247,6 +247,57 @@ _FMI3_CALL = {
 }
 _FMI2_CALL = {"real": "Real", "int": "Integer", "bool": "Boolean"}
 
+# Under `run --isolate`, a lifecycle.CallNote where each instance marks the call it
+# enters, so that the parent can name instance and call if the process dies in it.
+CALL_NOTE = None
+
+
+class BlockLayout:
+    """Where each element of a batched get/set sits in the value buffer, and the
+    FMI functions and C type of that buffer: shared by :class:`ValueBlock` and the
+    parent's side of an isolated instance (master/isolation.py), so both hold
+    the same values in the same order."""
+
+    def __init__(self, fmu: FmuFile, elements: list[Element], kind: str):
+        # one value reference per variable, in order of first appearance;
+        # elements of the same FMI 3.0 array are contiguous in the value buffer
+        vrs, seen = [], set()
+        for el in elements:
+            vr = el.variable.valueReference
+            if vr not in seen:
+                seen.add(vr)
+                vrs.append((vr, el.variable))
+        position, cursor = {}, 0
+        for vr, var in vrs:
+            position[vr] = cursor
+            cursor += fmu._array_size(var)
+        self.kind = kind
+        self.n_values = cursor
+        self.index = np.array([position[el.variable.valueReference] + el.index for el in elements],
+                              dtype=np.intp)
+        self.vrs = [vr for vr, _ in vrs]
+        if fmu.is_fmi3:
+            types = {_FMI3_CALL[var.type] for _, var in vrs}
+            if len(types) != 1:
+                raise ValueError("a ValueBlock holds one FMI 3.0 type")
+            (name, self.ctype), = types
+            self.get_name, self.set_name = f"fmi3Get{name}", f"fmi3Set{name}"
+        else:
+            self.ctype = _C_TYPES_2[kind]
+            self.get_name = f"fmi2Get{_FMI2_CALL[kind]}"
+            self.set_name = f"fmi2Set{_FMI2_CALL[kind]}"
+
+    @property
+    def dtype(self) -> np.dtype:
+        return np.dtype(self.ctype)
+
+    def zeros(self):
+        """The all-zero vector whose dot product with the values is NaN iff one of
+        them is not finite (the engine's one-call NaN check); None if not Real."""
+        if self.kind != "real" or not self.n_values:
+            return None
+        return np.zeros(self.n_values, dtype=self.dtype)
+
 
 class ValueBlock:
     """Pre-built value-reference and value arrays for one batched get or set.
@@ -260,39 +311,16 @@ class ValueBlock:
         self.elements = elements
         self.kind = kind
         fmu = instance.fmu
-        # one value reference per variable, in order of first appearance;
-        # elements of the same FMI 3.0 array are contiguous in the value buffer
-        vrs, offsets = [], {}
-        for el in elements:
-            vr = el.variable.valueReference
-            if vr not in offsets:
-                offsets[vr] = None
-                vrs.append((vr, el.variable))
-        position = {}
-        cursor = 0
-        for vr, var in vrs:
-            position[vr] = cursor
-            cursor += fmu._array_size(var)
-        self.n_values = cursor
-        self.index = np.array([position[el.variable.valueReference] + el.index for el in elements],
-                              dtype=np.intp)
-        self.n_vr = len(vrs)
-        self._vr = (ctypes.c_uint32 * len(vrs))(*[vr for vr, _ in vrs])
-        if fmu.is_fmi3:
-            types = {_FMI3_CALL[var.type] for _, var in vrs}
-            if len(types) != 1:
-                raise ValueError("a ValueBlock holds one FMI 3.0 type")
-            (name, ctype), = types
-            self._get_name, self._set_name = f"fmi3Get{name}", f"fmi3Set{name}"
-        else:
-            ctype = _C_TYPES_2[kind]
-            self._get_name = f"fmi2Get{_FMI2_CALL[kind]}"
-            self._set_name = f"fmi2Set{_FMI2_CALL[kind]}"
+        layout = BlockLayout(fmu, elements, kind)
+        self.n_values, self.index, self.n_vr = layout.n_values, layout.index, len(layout.vrs)
+        self._vr = (ctypes.c_uint32 * self.n_vr)(*layout.vrs)
+        self._get_name, self._set_name = layout.get_name, layout.set_name
         self._get = raw_function(instance.fmpy, self._get_name)
         self._set = raw_function(instance.fmpy, self._set_name)
-        self._buf = (ctype * max(1, cursor))()
+        cursor = self.n_values
+        self._buf = (layout.ctype * max(1, cursor))()
         self.raw = np.ctypeslib.as_array(self._buf)[:cursor]
-        self.zeros = np.zeros(cursor, dtype=self.raw.dtype) if kind == "real" and cursor else None
+        self.zeros = layout.zeros()
         self._fmi3 = fmu.is_fmi3
         # An FMI 3.0 array is set whole: the elements no connection drives must
         # keep the FMU's own values (start values, or what the scenario set), so
@@ -352,9 +380,16 @@ class Instance:
         self._do_step2 = None
         self.n_logged = 0
 
+    def block(self, elements: list[Element], kind: str) -> "ValueBlock":
+        """The batched get/set for these elements (an isolated instance returns its
+        own kind, which carries the values across to its process)."""
+        return ValueBlock(self, elements, kind)
+
     # -- FMI calls, each wrapped so that failures name the instance ----------
     def _call(self, what: str, fn, *args, time_s=None):
         self.last_call = what
+        if CALL_NOTE is not None:
+            CALL_NOTE.mark(self.name, what, time_s)
         try:
             return fn(*args)
         except FMICallException as exc:
@@ -454,6 +489,8 @@ class Instance:
                                instance=self.name, call=call, time_s=time_s)
 
     def do_step(self, t_s: float, h_s: float):
+        if CALL_NOTE is not None:
+            CALL_NOTE.mark(self.name, "doStep", t_s)
         if self.fmu.is_fmi3:
             self._step3(t_s, h_s)
         else:

@@ -22,9 +22,11 @@ import errno
 import fcntl
 import json
 import math
+import mmap
 import os
 import shutil
 import signal
+import struct
 import tempfile
 import uuid
 from pathlib import Path
@@ -329,6 +331,46 @@ def where_main_thread_is() -> tuple[str | None, str | None]:
     return None, None
 
 
+class CallNote:
+    """The FMU call a run is in (instance, call, simulated time), kept in a shared
+    page of a file, so that the parent of a ``run --isolate`` can name them after
+    the run process died inside an FMU's code: a page written through ``mmap``
+    outlives the process that wrote it."""
+
+    SIZE = 512
+    _TIME = struct.Struct("<dH")
+
+    def __init__(self, path, create=True):
+        self.path = Path(path)
+        fd = os.open(self.path, (os.O_RDWR | os.O_CREAT) if create else os.O_RDONLY, 0o600)
+        try:
+            if create:
+                os.ftruncate(fd, self.SIZE)
+            self._mm = mmap.mmap(fd, self.SIZE, access=mmap.ACCESS_WRITE if create
+                                 else mmap.ACCESS_READ)
+        finally:
+            os.close(fd)
+        self._texts = {}  # (instance, call) -> encoded, so a mark costs one copy
+
+    def mark(self, instance: str, call: str, time_s):
+        text = self._texts.get((instance, call))
+        if text is None:
+            text = f"{instance}\0{call}".encode()[:self.SIZE - self._TIME.size]
+            self._texts[(instance, call)] = text
+        t = math.nan if time_s is None else time_s
+        self._TIME.pack_into(self._mm, 0, t, len(text))
+        self._mm[self._TIME.size:self._TIME.size + len(text)] = text
+
+    def read(self):
+        """(instance, call, time_s), or None if nothing was marked."""
+        t, n = self._TIME.unpack_from(self._mm, 0)
+        if not n:
+            return None
+        instance, _, call = bytes(self._mm[self._TIME.size:self._TIME.size + n]).decode(
+            errors="replace").partition("\0")
+        return instance, call, None if math.isnan(t) else t
+
+
 class Watchdog:
     """A thread that keeps a run answerable while an FMU's own code does not return.
 
@@ -415,7 +457,10 @@ class Watchdog:
             else:
                 continue
             break
-        if trigger != "call" and self.done.wait(self.grace_s):
+        from .isolation import waiting
+        # after a signal, or while an isolated FMU's host is late (the master ends that
+        # wait itself, naming the call), the master gets grace_s to stop on its own
+        if (trigger != "call" or waiting()) and self.done.wait(self.grace_s):
             return  # the master stopped by itself
         if self.done.is_set():
             return

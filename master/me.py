@@ -33,6 +33,7 @@ import ctypes
 import numpy as np
 
 from .errors import FmuCallError, FmuLoadError, FmuTerminated, ScenarioError
+from . import fmu as _fmu
 from .fmu import Instance
 
 ME_SUBSTEPS = 4
@@ -216,6 +217,8 @@ class MEInstance(Instance):
 
     # -- stepping -------------------------------------------------------------
     def do_step(self, t_s: float, h_s: float):
+        if _fmu.CALL_NOTE is not None:
+            _fmu.CALL_NOTE.mark(self.name, "doStep", t_s)
         try:
             if self.solver is not None:
                 self._cvode(t_s, h_s)

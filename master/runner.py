@@ -114,7 +114,7 @@ def _run_in(folder, interrupts, path, sc, record, progress, observers, post, tim
                 frame_dir.mkdir(exist_ok=True)
                 # camera FMUs save frames where this says (see units/camera/README.md)
                 os.environ["PROXOPS_FRAME_DIR"] = str(frame_dir)
-            system = System(sc, safety_check=_safety_check())
+            system = System(sc, safety_check=_safety_check(), watch=interrupts)
             _validate_analysis(sc, system)
             recorder = Recorder(out, sc.record_formats, metadata={
                 "scenario": sc.name, "file": path.name, "seed": sc.seed,
@@ -200,7 +200,8 @@ def _run_in(folder, interrupts, path, sc, record, progress, observers, post, tim
         "files": _files(sc, record),
         "instances": {n: {"fmu": str(node.instance.fmu.path.name),
                           "fmi_version": node.instance.fmu.fmi_version,
-                          "step_s": to_seconds(node.instance.step_ticks)}
+                          "step_s": to_seconds(node.instance.step_ticks),
+                          "isolated": getattr(node.instance, "isolated", False)}
                       for n, node in system.nodes.items()},
     }
     if recorder is not None and recorder.late_messages:

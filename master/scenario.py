@@ -55,6 +55,7 @@ class InstanceSpec:
     dropped_parameters: list = field(default_factory=list)  # scenario values not applied
     interface: str | None = None  # "cs" or "me" when the FMU offers both (default: cs)
     integrator: object = None  # model exchange: "rk4", "cvode" or a table (master/me.py)
+    isolate: bool = False  # run the FMU in a process of its own (master/isolation.py)
 
 
 @dataclass
@@ -110,7 +111,7 @@ _SCENARIO_KEYS = {"name", "description", "start_time", "stop_time", "ordering", 
                   "seed", "algebraic_loops", "loop_tolerance", "loop_max_iterations",
                   "nan_policy"}
 _INSTANCE_KEYS = {"fmu", "unit", "fmi_version", "step", "parameters", "tuning", "include", "units",
-                  "map", "record", "description", "interface", "integrator"}
+                  "map", "record", "description", "interface", "integrator", "isolate"}
 _RECORD_KEYS = {"interval", "formats", "instances"}
 _METRIC_KEYS = {"name", "signal", "reduce", "event", "after", "at", "window", "from_first", "until_first",
                 "unit", "paper", "summary_key", "type", "description"}
@@ -420,6 +421,10 @@ def _instance(path, name, spec, shared) -> InstanceSpec:
         raise _err(path, f"{where} interface must be \"cs\" or \"me\", got {inst.interface!r}",
                    instance=name)
     inst.integrator = spec.get("integrator")
+    inst.isolate = spec.get("isolate", False)
+    if not isinstance(inst.isolate, bool):
+        raise _err(path, f"{where} isolate must be true or false, got {inst.isolate!r}",
+                   instance=name)
     return inst
 
 
@@ -444,9 +449,14 @@ def _parse_value(text: str):
         return text  # a bare word is a string
 
 
-def apply_overrides(sc: Scenario, sets=(), replaces=(), stop_time=None, maps=(), seed=None):
+def apply_overrides(sc: Scenario, sets=(), replaces=(), stop_time=None, maps=(), seed=None,
+                    isolate=True, isolated=()):
     """Command-line changes: ``--set inst.param=value``, ``--replace inst=path|unit``,
-    ``--stop-time``, ``--map inst=mapping.toml``, ``--seed``."""
+    ``--stop-time``, ``--map inst=mapping.toml``, ``--seed``; ``isolate=False``
+    (``--no-isolate``) runs every instance in the master's process, also a foreign
+    FMU given with ``--replace``, which otherwise runs isolated (its code is not
+    ours: a crash in it must not take the run with it); ``isolated``
+    (``--isolate-instance``) names instances to isolate."""
     if seed is not None:
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise ScenarioError(f"--seed must be an integer >= 0, got {seed!r}")
@@ -463,6 +473,7 @@ def apply_overrides(sc: Scenario, sets=(), replaces=(), stop_time=None, maps=(),
         if target.endswith(".fmu"):
             p = Path(target).expanduser()
             spec.fmu, spec.unit = str(p if p.is_absolute() else Path.cwd() / p), None
+            spec.isolate = True
         else:
             spec.fmu, spec.unit = None, target
         spec.fmi_version = None
@@ -491,6 +502,14 @@ def apply_overrides(sc: Scenario, sets=(), replaces=(), stop_time=None, maps=(),
         if inst not in sc.instances:
             raise ScenarioError(f"--map {item!r}: no instance '{inst}'", file=sc.path)
         sc.instances[inst].map.update(load_mapping(mfile))
+    for inst in isolated:
+        if inst not in sc.instances:
+            raise ScenarioError(f"--isolate-instance {inst!r}: no instance '{inst}' in the "
+                                "scenario", file=sc.path, instance=inst)
+        sc.instances[inst].isolate = True
+    if not isolate:
+        for spec in sc.instances.values():
+            spec.isolate = False
     if stop_time is not None:
         sc.file_stop_ticks = sc.file_stop_ticks or sc.stop_ticks
         sc.stop_ticks = _seconds(sc.path, stop_time, "--stop-time")

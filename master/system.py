@@ -74,8 +74,10 @@ class Node:
 
 
 class System:
-    def __init__(self, scenario: Scenario, safety_check=None, info=_stderr_info):
+    def __init__(self, scenario: Scenario, safety_check=None, info=_stderr_info, watch=None):
         self.scenario = scenario
+        # the run's Interrupts: an isolated instance ends its own waits on their signals/limits
+        self._watch = watch
         self.files: dict = {}  # path -> FmuFile (one per archive, shared by instances)
         self.nodes: dict[str, Node] = {}
         self.links: list[Link] = []
@@ -127,9 +129,15 @@ class System:
                     fmu.md.coSimulation.canBeInstantiatedOnlyOncePerProcess:
                 raise ScenarioError("this FMU can be instantiated only once per process",
                                     file=path, instance=name)
-            if _interface(fmu, spec, self.scenario.path) == "me":
+            interface = _interface(fmu, spec, self.scenario.path)
+            if interface == "me":
                 from .me import MEInstance, integrator_options
                 integrator_options(spec.integrator, file=self.scenario.path, instance=name)
+            if spec.isolate:
+                from .isolation import IsolatedInstance
+                inst = IsolatedInstance(name, fmu, spec.step_ticks, interface, spec.integrator,
+                                        watch=self._watch)
+            elif interface == "me":
                 inst = MEInstance(name, fmu, spec.step_ticks, spec.integrator)
             else:
                 inst = Instance(name, fmu, spec.step_ticks)
@@ -542,7 +550,7 @@ def _blocks(instance, elements) -> list[ValueBlock]:
         seen.add(key)
         gkey = (kind_of(el.variable.type), el.variable.type if instance.fmu.is_fmi3 else "")
         groups[gkey].append(el)
-    return [ValueBlock(instance, els, kind) for (kind, _), els in groups.items()]
+    return [instance.block(els, kind) for (kind, _), els in groups.items()]
 
 
 def _find(blocks, el):

@@ -19,7 +19,10 @@ def test_a_crashing_fmu_becomes_a_message_a_finished_mcap_and_a_summary(tmp_path
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 1, err
     line = one_line(err)
-    assert "died with SIGSEGV" in line and "in doStep" in line and "run.mcap finished" in line
+    # the instance, the call and the time come from the run process's call note
+    assert line.startswith("error: instance 'a', in doStep, at t = 40 s: the run process died "
+                           "with SIGSEGV"), line
+    assert "run.mcap finished" in line
     s = summary(out)
     assert s["completed"] is False and "SIGSEGV" in s["reason"]
     with open(out / "run.mcap", "rb") as f:
