@@ -37,6 +37,7 @@ LOCK_NAME = ".proxops.lock"
 # what a run writes into its folder (besides <instance>.csv, listed in summary.json)
 PRODUCTS = ("run.mcap", "summary.json", "report.html", "plots", "frames")
 TEMP_PREFIX = "proxops-run-"
+TEMP_NEW_PREFIX = "proxops-new-"  # a run's temporary folder before it is locked
 
 
 class OutputError(ProxopsError):
@@ -223,13 +224,26 @@ class RunTemp:
                 removed += 1
             finally:
                 lock.release()
+        # a run killed between creating its folder and locking it (microseconds)
+        for d in base.glob(TEMP_NEW_PREFIX + "*"):
+            try:
+                if d.is_dir() and _time() - d.stat().st_mtime > 600:
+                    shutil.rmtree(d, ignore_errors=True)
+                    removed += 1
+            except OSError:
+                continue
         return removed
 
     def __enter__(self):
         self.sweep_stale(self.base)
-        self.path = Path(tempfile.mkdtemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-", dir=self.base))
-        self._lock = _Lock(self.path / LOCK_NAME)
+        # made under another name, locked, then renamed: a folder the sweep can see is
+        # always locked while its run lives (a run starting in parallel sweeps too, and
+        # took a fresh, not yet locked folder for a killed run's: FileNotFoundError here)
+        fresh = Path(tempfile.mkdtemp(prefix=f"{TEMP_NEW_PREFIX}{os.getpid()}-", dir=self.base))
+        self._lock = _Lock(fresh / LOCK_NAME)
         self._lock.acquire()
+        self.path = fresh.with_name(TEMP_PREFIX + fresh.name[len(TEMP_NEW_PREFIX):])
+        os.rename(fresh, self.path)  # the lock's descriptor follows the folder
         self._saved = tempfile.tempdir
         tempfile.tempdir = str(self.path)
         return self
@@ -295,6 +309,7 @@ class Interrupts:
 
 
 from time import monotonic as _monotonic  # noqa: E402 (used per tick: bound once)
+from time import time as _time  # noqa: E402
 
 
 class RunTimedOut(RunInterrupted):

@@ -154,6 +154,30 @@ def test_temporary_folders_are_removed_and_stale_ones_swept(tmp_path, demo_fmus,
     assert proc.returncode == 0 and list(tmp.iterdir()) == []
 
 
+def test_a_run_starting_in_parallel_never_sweeps_a_fresh_temporary_folder(tmp_path, monkeypatch):
+    """The race behind a FileNotFoundError on a run's lock in parallel campaigns:
+    another run's sweep came between the creation of a temporary folder and its
+    lock, took it for a killed run's and removed it."""
+    import tempfile
+
+    from proxops.master.lifecycle import TEMP_PREFIX, RunTemp
+    real_mkdtemp = tempfile.mkdtemp
+    swept = []
+
+    def mkdtemp_then_another_run_sweeps(*args, **kwargs):
+        path = real_mkdtemp(*args, **kwargs)
+        swept.append(RunTemp.sweep_stale(tmp_path))
+        return path
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    monkeypatch.setattr(tempfile, "mkdtemp", mkdtemp_then_another_run_sweeps)
+    with RunTemp() as run_temp:
+        assert swept == [0] and run_temp.path.is_dir()
+        assert run_temp.path.name.startswith(TEMP_PREFIX)
+        assert RunTemp.sweep_stale(tmp_path) == 0 and run_temp.path.is_dir()  # locked: alive
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_out_that_is_a_file_or_unwritable_is_one_line(tmp_path, capsys):
     f = tmp_path / "afile"
     f.write_text("x")
