@@ -35,10 +35,14 @@ import numpy as np
 from .errors import FmuCallError, FmuLoadError, FmuTerminated, ScenarioError
 from . import fmu as _fmu
 from .fmu import Instance
+from .ticks import TICKS_PER_SECOND
 
 ME_SUBSTEPS = 4
 INTEGRATORS = ("rk4", "cvode")
 MAX_EVENTS_AT_ONE_TIME = 100  # more is chattering: the model never leaves its event
+# Events closer together than the master's time base (one tick) are at one time for
+# it: a Zeno ball or a relay chatters at steps of one ulp of t, never at equal times.
+EVENT_TIME_RESOLUTION_S = 1.0 / TICKS_PER_SECOND
 
 
 def integrator_options(value, file=None, instance=None) -> dict:
@@ -306,10 +310,12 @@ class MEInstance(Instance):
         time is chattering and ends the run."""
         if time_event:
             self.n_time_events += 1
-        events_here = events_here + 1 if t_event == t_last_event else 1
+        close = t_last_event is not None and t_event - t_last_event < EVENT_TIME_RESOLUTION_S
+        events_here = events_here + 1 if close else 1
         if events_here > MAX_EVENTS_AT_ONE_TIME:
-            raise FmuCallError(f"more than {MAX_EVENTS_AT_ONE_TIME} events at one time "
-                               "(chattering)", instance=self.name, time_s=t_event)
+            raise FmuCallError(f"more than {MAX_EVENTS_AT_ONE_TIME} events within "
+                               f"{EVENT_TIME_RESOLUTION_S:g} s of each other (chattering)",
+                               instance=self.name, time_s=t_event)
         self._handle_event(t_event)
         return events_here, t_event
 

@@ -125,9 +125,12 @@ BALL_3 = """<?xml version="1.0" encoding="UTF-8"?>
 """
 
 
-def bouncing_ball(out_dir: Path, fmi3: bool) -> Path:
-    name = "BouncingBall3" if fmi3 else "BouncingBall2"
-    return build(out_dir, name, "bouncing_ball.c", BALL_3 if fmi3 else BALL_2, fmi3)
+def bouncing_ball(out_dir: Path, fmi3: bool, zeno: bool = False) -> Path:
+    """zeno: the ball never comes to rest (no v_min), so its bounces come ever closer
+    in time -- a chattering event indicator."""
+    name = ("BouncingBall3" if fmi3 else "BouncingBall2") + ("Zeno" if zeno else "")
+    return build(out_dir, name, "bouncing_ball.c", BALL_3 if fmi3 else BALL_2, fmi3,
+                 defines=("ZENO",) if zeno else ())
 
 
 ARRAYS_3 = """<?xml version="1.0" encoding="UTF-8"?>

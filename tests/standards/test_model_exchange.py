@@ -79,6 +79,29 @@ def test_events_are_located_not_stepped_over(tmp_path, scenario_file, std_fmus):
         assert float(row["h"]) == pytest.approx(expected, abs=1e-9)
 
 
+@pytest.mark.parametrize("fmi3", [False, True], ids=["fmi2", "fmi3"])
+def test_a_chattering_event_indicator_ends_the_run_at_the_zeno_time(tmp_path, scenario_file,
+                                                                    std_fmus, fmi3):
+    """A ball that never comes to rest bounces ever faster: its event indicator
+    chatters at steps of one ulp of t, never twice at the same time. The guard
+    counts events within one tick of the master's time base, so the run ends with
+    one message at the Zeno time instead of crawling on."""
+    fmu = std_fmus("bouncing_ball", fmi3=fmi3, zeno=True)
+    path = scenario_file({"ball": {"fmu": str(fmu), "step": STEP_S, "interface": "me"}},
+                         stop_time=5.0, name="zeno")
+    _, result = run_scenario(path, out_dir=tmp_path / "o")
+    assert not result.completed
+    msg = str(result.error)
+    assert msg.startswith("instance 'ball', at t = ") and msg.endswith(
+        "more than 100 events within 1e-09 s of each other (chattering)"), msg
+    # dropped from h0 = 1 m (g = 9.81 m/s2, e = 0.7): the first fall, then flights
+    # 2 e^k v1 / g summing to 2 e v1 / (g (1 - e))
+    g, e, h0 = 9.81, 0.7, 1.0
+    v1 = np.sqrt(2 * g * h0)
+    t_zeno = v1 / g + 2 * e * v1 / (g * (1 - e))
+    assert result.error.time_s == pytest.approx(t_zeno, abs=1e-3)
+
+
 def test_interface_and_integrator_keys_are_checked(tmp_path, scenario_file, std_fmus):
     ball = std_fmus("bouncing_ball", fmi3=False)
     path = scenario_file({"ball": {"fmu": str(ball), "step": 0.1, "interface": "cs"}}, name="a")

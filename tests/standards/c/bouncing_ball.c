@@ -81,7 +81,9 @@ static int update(Ball *b, int *states_changed) {
         b->h = DBL_MIN;  /* back above the indicator's zero, so the next fall is an event again */
         b->v = -b->e * b->v;
         b->bounces++;
+#ifndef ZENO  /* -DZENO: never at rest, so the bounces pile up (the event indicator chatters) */
         if (b->v < b->v_min) { b->v = 0; b->on_ground = 1; }
+#endif
         *states_changed = 1;
     }
     return 0;
