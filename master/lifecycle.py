@@ -244,6 +244,7 @@ class RunTemp:
         self._lock.acquire()
         self.path = fresh.with_name(TEMP_PREFIX + fresh.name[len(TEMP_NEW_PREFIX):])
         os.rename(fresh, self.path)  # the lock's descriptor follows the folder
+        self._lock.path = self.path / LOCK_NAME
         self._saved = tempfile.tempdir
         tempfile.tempdir = str(self.path)
         return self
