@@ -3,8 +3,8 @@ array ports, its own names, degrees and kilonewtons, and no proxops code.
 
 It speaks the control slot's contract (units/control/contract.toml) through a
 mapping file: the chaser's estimates and the guidance's references in, actuator
-commands out; it reads none of the optional target and grasp estimates nor the
-end-effector references (the master drops those connections).
+commands out; it reads none of the optional target and grasp estimates, the
+end-effector references or the phase (the master drops those connections).
 
 The law, in the frames the contract uses:
 * base position: PD on the guidance position/velocity reference with its
@@ -20,7 +20,7 @@ start pose (the chaser's base coupling included), computed once with pinocchio
 from this project's SC2 arm; a partner would take them from its own model.
 """
 import numpy as np
-from pythonfmu3 import Dimension, Fmi3Causality, Fmi3Slave, Fmi3Variability, Float64, Int32
+from pythonfmu3 import Dimension, Fmi3Causality, Fmi3Slave, Fmi3Variability, Float64
 from pythonfmu3.unit import Unit
 
 DEG = np.pi / 180.0
@@ -88,9 +88,6 @@ class foreign_ctl3(Fmi3Slave):
             self.register_variable(Float64(name, causality=Fmi3Causality.output,
                                            variability=Fmi3Variability.continuous,
                                            dimensions=[Dimension(start=str(n))], unit=unit))
-        self.mode = 0
-        self.register_variable(Int32("mode", causality=Fmi3Causality.input,
-                                     variability=Fmi3Variability.discrete, start=0))
 
     def exit_initialization_mode(self):
         self._law()   # commands from t = 0 on

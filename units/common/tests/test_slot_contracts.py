@@ -73,9 +73,10 @@ def test_malformed_contract_names_file_and_key(tmp_path, edit, words):
 def test_guidance_and_control_contracts_mark_what_a_law_may_ignore():
     control = find_contract("control")
     optional = {p.name for p in control.ports if p.optional}
-    assert {"r_E_O_ref", "q_O_E_ref", "r_T_O_est", "M_cmd_C"} <= optional
+    # a law that switches nothing at capture need not read the phase
+    assert {"r_E_O_ref", "q_O_E_ref", "r_T_O_est", "M_cmd_C", "phase"} <= optional
     assert not optional & {"r_C_O_est", "q_O_C_est", "q_est", "qd_est", "r_C_O_ref", "q_O_C_ref",
-                           "q_ref", "qd_ref", "phase", "F_cmd_C", "tau_q_cmd"}
+                           "q_ref", "qd_ref", "F_cmd_C", "tau_q_cmd"}
     guidance = find_contract("guidance")
     outputs = {p.name for p in guidance.outputs}
     # everything a law may read from the guidance, the guidance gives
