@@ -7,9 +7,16 @@ made the way a partner would make them, with none of the project's unit code.
 * ``build_controller_fmi3``: a pythonfmu3 (FMI 3.0) controller with Float64
   array ports in deg and kN (fmus/foreign_ctl3.py), packed with the build-time
   numpy fix of ``proxops.units.build.build_pythonfmu3``.
+* ``build_guidance_fmi3``: a pythonfmu3 (FMI 3.0) guidance with Float64 array
+  ports in deg and its own arm model (fmus/foreign_guidance3.py).
+* ``build_controller_casadi``: the same law written in CasADi and exported by
+  CasADi's own FMU export (fmus/casadi_ctl.py, FMI 3.0 model exchange), run as
+  the partner would run it, in its own process.
 """
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 from proxops.contract import cfmu
@@ -19,6 +26,10 @@ HERE = Path(__file__).parent / "fmus"
 IMU_MAP = HERE / "imu_c_map.toml"
 CTL_MAP = HERE / "foreign_ctl3_map.toml"
 CTL_SCRIPT = HERE / "foreign_ctl3.py"
+GUIDANCE_SCRIPT = HERE / "foreign_guidance3.py"
+GUIDANCE_MAP = HERE / "foreign_guidance3_map.toml"
+CASADI_SCRIPT = HERE / "casadi_ctl.py"
+CASADI_MAP = HERE / "casadi_ctl_map.toml"
 
 IMU_GUID = "{4f1d5a2e-7c1b-4d0e-9a57-1c0ffee10000}"
 
@@ -84,3 +95,17 @@ def build_controller_fmi3(out_dir: Path, **constants) -> Path:
         out_dir.mkdir(parents=True, exist_ok=True)
         script.write_text(text)
     return build_pythonfmu3(script, out_dir)
+
+
+def build_guidance_fmi3(out_dir: Path) -> Path:
+    return build_pythonfmu3(GUIDANCE_SCRIPT, out_dir)
+
+
+def build_controller_casadi(out_dir: Path, as_exported: bool = False) -> Path:
+    """casadi_ctl.fmu in ``out_dir``; ``as_exported``: without the script's repair of
+    the unit definitions CasADi leaves out."""
+    args = [sys.executable, str(CASADI_SCRIPT), str(out_dir)] + (["--as-exported"] if as_exported else [])
+    done = subprocess.run(args, capture_output=True, text=True)  # stderr: gcc's warnings on CasADi's C
+    if done.returncode != 0:
+        raise RuntimeError(f"{CASADI_SCRIPT.name} failed: {done.stderr[-2000:]}")
+    return Path(done.stdout.strip().splitlines()[-1])
