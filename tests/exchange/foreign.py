@@ -15,8 +15,10 @@ made the way a partner would make them, with none of the project's unit code.
 """
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
+import textwrap
 from pathlib import Path
 
 from proxops.contract import cfmu
@@ -109,3 +111,33 @@ def build_controller_casadi(out_dir: Path, as_exported: bool = False) -> Path:
     if done.returncode != 0:
         raise RuntimeError(f"{CASADI_SCRIPT.name} failed: {done.stderr[-2000:]}")
     return Path(done.stdout.strip().splitlines()[-1])
+
+
+# one pythonfmu3 FMU per process: pythonfmu3 FMUs import the pythonfmu3 package they
+# carry, and the first one imported in a process would serve the second
+_PYTHONFMU3_RUN = textwrap.dedent("""
+    import json, sys
+    from fmpy import extract, read_model_description
+    from fmpy.fmi3 import FMU3Slave
+    path, inputs, outputs, step = sys.argv[1], *map(json.loads, sys.argv[2:5])
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(path),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="i")
+    fmu.instantiate()
+    fmu.enterInitializationMode()
+    for name, values in inputs.items():
+        fmu.setFloat64([vr[name]], values)
+    fmu.exitInitializationMode()
+    if step:
+        fmu.doStep(0.0, step)
+    print(json.dumps({n: list(fmu.getFloat64([vr[n]], nValues=k)) for n, k in outputs.items()}))
+""")
+
+
+def pythonfmu3_outputs(fmu: Path, inputs: dict, outputs: dict, step_s: float = 0.0):
+    """Set Float64 array ``inputs`` {name: values} during initialisation, optionally
+    step once, and read ``outputs`` {name: length}, in a process of its own. The
+    completed process; its stdout is the JSON {name: values}."""
+    return subprocess.run([sys.executable, "-c", _PYTHONFMU3_RUN, str(fmu), json.dumps(inputs),
+                           json.dumps(outputs), json.dumps(step_s)], capture_output=True, text=True)

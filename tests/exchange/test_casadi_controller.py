@@ -10,9 +10,6 @@ docs/conformance.md's worked example, executed by test_docs_example.py.
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
-import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -44,25 +41,6 @@ def test_casadi_export_is_model_exchange_and_lacks_only_its_unit_definitions(tmp
     repaired = check_fmu(casadi_fmu, dynamic=False)
     assert repaired.passed, repaired.format_table()
     assert not [f for f in repaired.findings if f.rule == "MD-UNIT-UNDEFINED"]
-
-
-# one pythonfmu3 FMU per process (it imports the pythonfmu3 copy it carries)
-_PYTHONFMU3_OUTPUTS = textwrap.dedent("""
-    import json, sys
-    from fmpy import extract, read_model_description
-    from fmpy.fmi3 import FMU3Slave
-    path, inputs, outputs = sys.argv[1], json.loads(sys.argv[2]), json.loads(sys.argv[3])
-    md = read_model_description(path)
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(path),
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="i")
-    fmu.instantiate()
-    fmu.enterInitializationMode()
-    for name, values in inputs.items():
-        fmu.setFloat64([vr[name]], values)
-    fmu.exitInitializationMode()
-    print(json.dumps({n: list(fmu.getFloat64([vr[n]], nValues=k)) for n, k in outputs.items()}))
-""")
 
 
 def _casadi_outputs(path: Path, inputs: dict, outputs: dict) -> dict:
@@ -97,11 +75,9 @@ def test_casadi_law_commands_what_the_pythonfmu3_law_commands(casadi_fmu, tmp_pa
             v = rng.normal(size=port.size) * (0.5 if trial % 2 else 20.0)  # large: the 10 N m clip
             contract_inputs[name] = (v / np.linalg.norm(v) if port.size == 4 else v).tolist()
         outputs = {n: p.size for n, p in ports.items() if p.causality == "output"}
-        done = subprocess.run(
-            [sys.executable, "-c", _PYTHONFMU3_OUTPUTS, str(ctl3),
-             json.dumps({to_ctl3[n]: v for n, v in contract_inputs.items()}),
-             json.dumps({to_ctl3[n]: k for n, k in outputs.items()})],
-            capture_output=True, text=True, check=True)
+        done = foreign.pythonfmu3_outputs(ctl3, {to_ctl3[n]: v for n, v in contract_inputs.items()},
+                                          {to_ctl3[n]: k for n, k in outputs.items()})
+        assert done.returncode == 0, done.stderr
         by_ctl3 = json.loads(done.stdout)
         by_casadi = _casadi_outputs(casadi_fmu, {to_casadi[n]: v for n, v in contract_inputs.items()},
                                     {to_casadi[n]: k for n, k in outputs.items()})

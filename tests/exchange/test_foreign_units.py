@@ -41,42 +41,21 @@ def imu_fmu(tmp_path_factory) -> Path:
 
 
 # --------------------------------------------------------------- pythonfmu3 + numpy
-STEP_ARRAY_FMU = textwrap.dedent("""
-    import sys
-    import numpy as np
-    from fmpy import extract, read_model_description
-    from fmpy.fmi3 import FMU3Slave
-    path = sys.argv[1]
-    md = read_model_description(path)
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(path),
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="i")
-    fmu.instantiate()
-    fmu.enterInitializationMode()
-    fmu.setFloat64([vr["joint_pos"]], [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])   # deg
-    fmu.exitInitializationMode()
-    fmu.doStep(0.0, 0.01)
-    print(fmu.getFloat64([vr["joint_torque_cmd"]], nValues=7)[0])
-""")
-
-
 def test_pythonfmu3_array_inputs_step_under_fmpy_with_the_build_fix(ctl_fmu, tmp_path):
-    # each FMU in its own process: pythonfmu3 FMUs import the pythonfmu3 package they
-    # carry, and the first one imported in a process would serve the second
     raw_dir = tmp_path / "raw"
     raw_dir.mkdir()
     subprocess.run([sys.executable, "-m", "pythonfmu3", "build", "-f", str(foreign.CTL_SCRIPT),
                     "-d", str(raw_dir)], check=True, capture_output=True)
-    raw = subprocess.run([sys.executable, "-c", STEP_ARRAY_FMU, str(raw_dir / "foreign_ctl3.fmu")],
-                         capture_output=True, text=True)
+    joint_1_deg = {"joint_pos": [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]}
+    torques = {"joint_torque_cmd": 7}
+    raw = foreign.pythonfmu3_outputs(raw_dir / "foreign_ctl3.fmu", joint_1_deg, torques, step_s=0.01)
     if np.lib.NumpyVersion(np.__version__) >= "2.4.0":
         # what the fix is for: unpatched, the first array set dies in reshape(newshape=...)
         assert raw.returncode != 0 and "newshape" in raw.stdout + raw.stderr, raw.stdout + raw.stderr
-    fixed = subprocess.run([sys.executable, "-c", STEP_ARRAY_FMU, str(ctl_fmu)],
-                           capture_output=True, text=True)
+    fixed = foreign.pythonfmu3_outputs(ctl_fmu, joint_1_deg, torques, step_s=0.01)
     assert fixed.returncode == 0, fixed.stderr
     # joint 1 1 deg off its (zero) reference: the law answers with -M_11 wn^2 * 1 deg, in N.m
-    tau_1 = float(fixed.stdout.strip())
+    tau_1 = json.loads(fixed.stdout)["joint_torque_cmd"][0]
     assert tau_1 == pytest.approx(-2.2188 * 8.0 ** 2 * np.radians(1.0), rel=1e-9)
 
 
