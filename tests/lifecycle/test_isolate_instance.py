@@ -142,3 +142,20 @@ def test_isolate_must_be_a_boolean(tmp_path, demo_fmus, scenario_file):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 2
     assert "[instance.a] isolate must be true or false, got 'yes'" in one_line(err)
+
+
+@pytest.mark.slow  # two short sc2-leo runs: ~30 s each under load
+def test_isolated_python_units_give_the_same_numbers_in_sc2_leo(tmp_path):
+    """pythonfmu units (guidance; a camera, whose frames reach the log) in host
+    processes of their own: the same log, message for message."""
+    runs = {}
+    for isolated in ((), ("guidance", "camera_cs")):
+        out = tmp_path / ("iso" if isolated else "in")
+        s, result = run_scenario("sc2-leo", out_dir=out,
+                                 overrides={"stop_time": 1.0, "isolated": list(isolated)})
+        assert result.error is None, result.error
+        assert [n for n, i in s["instances"].items() if i["isolated"]] == list(isolated)
+        runs[isolated] = _messages(out)
+    images = [data for topic, _, data in runs[()] if topic == "/camera_cs/image"]
+    assert len(runs[()]) > 100 and len(images) >= 5  # the camera's JPEGs, 5 Hz
+    assert runs[("guidance", "camera_cs")] == runs[()]
