@@ -1,4 +1,5 @@
-"""The one build pipeline of every C FMU of proxops: compile, pack, stamp.
+"""The one build pipeline of every C FMU of proxops (compile, pack, stamp) and
+the shared FMI glue of its own C models (``c/``: :data:`GLUE_DIR`).
 
 The plant, the decoupled controller, the demo FMUs and the test FMUs of
 ``tests/`` are all built here: compiled with the system C compiler (``$CC``,
@@ -22,6 +23,16 @@ import tempfile
 import zipfile
 from pathlib import Path
 from typing import Iterable, Mapping
+
+#: the shared FMI glue: a C model gives config.h + model.c, these give the FMI API (cfmu_glue.h)
+GLUE_DIR = Path(__file__).resolve().parent / "c"
+GLUE_HEADERS = (GLUE_DIR / "cfmu_glue.h",)
+
+
+def glue_sources(fmi_version: int | str) -> list[Path]:
+    """The glue's C files for one FMI version (2 or 3): compile them with the model's."""
+    return [GLUE_DIR / "cfmu_glue.c", GLUE_DIR / f"cfmu_fmi{str(fmi_version)[0]}.c"]
+
 
 #: warnings on, hidden symbols (only the FMI functions are exported), C11
 DEFAULT_CFLAGS = ("-shared", "-fPIC", "-O2", "-std=c11", "-Wall", "-Wextra", "-fvisibility=hidden")

@@ -40,9 +40,8 @@ def test_no_compiler_is_one_line(monkeypatch, tmp_path):
 
 def test_the_unit_framework_and_the_c_builds_share_one_error_class():
     from proxops.units import build
-    from proxops.units.control_decoupled import build as decoupled
     from proxops.units.plant import build as plant
-    assert build.BuildError is plant.BuildError is decoupled.BuildError is cfmu.BuildError
+    assert build.BuildError is plant.BuildError is cfmu.BuildError
 
 
 def test_pack_and_stamp(tmp_path):

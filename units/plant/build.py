@@ -33,8 +33,8 @@ FMUS = {2: "plant_fmi2", 3: "plant_fmi3"}
 
 def _inputs_hash(extra: str) -> str:
     from proxops.units.common import spacecraft
-    files = sorted(SRC.glob("*.[ch]")) + [HERE / "variables.py", HERE / "build.py", Path(spacecraft.__file__),
-                                          Path(cfmu.__file__)]
+    files = sorted(SRC.glob("*.[ch]")) + sorted(cfmu.GLUE_DIR.glob("*.[ch]")) + [
+        HERE / "variables.py", HERE / "build.py", Path(spacecraft.__file__), Path(cfmu.__file__)]
     return cfmu.digest(*files, " ".join(CFLAGS), extra)
 
 
@@ -45,26 +45,27 @@ def _generate(gen_dir: Path) -> None:
 
 
 def _compile(sources: list[Path], output: Path, gen_dir: Path) -> None:
-    cfmu.compile_library("plant", sources, output, include_dirs=[gen_dir, SRC], cflags=CFLAGS)
+    cfmu.compile_library("plant", sources, output, include_dirs=[gen_dir, SRC, cfmu.GLUE_DIR], cflags=CFLAGS)
 
 
-def _fmu_sources(version: int) -> list[str]:
-    """C files of one FMU (its source distribution compiles exactly these)."""
-    return MODEL_SOURCES + ["glue.c", f"fmi{version}_glue.c"]
+def _fmu_sources(version: int) -> list[Path]:
+    """C files of one FMU: the model's and the shared glue's (its source distribution compiles exactly these)."""
+    return [SRC / f for f in MODEL_SOURCES + ["model.c"]] + cfmu.glue_sources(version)
 
 
 def _pack(fmu: Path, version: int, library: Path, gen_dir: Path) -> None:
     from . import variables
     ident, sources = FMUS[version], _fmu_sources(version)
-    md = (variables.model_description_fmi2(ident, sources) if version == 2
+    names = [f.name for f in sources]
+    md = (variables.model_description_fmi2(ident, names) if version == 2
           else variables.model_description_fmi3(ident))
     # source distribution: a tool on another platform can compile the FMU
     files = {"documentation/README.md": HERE / "README.md"}
-    files.update({f"sources/{name}": SRC / name for name in sources})
-    files.update({f"sources/{h.name}": h for h in sorted(SRC.glob("*.h"))})
+    files.update({f"sources/{f.name}": f for f in sources})
+    files.update({f"sources/{h.name}": h for h in [*sorted(SRC.glob("*.h")), *cfmu.GLUE_HEADERS]})
     files["sources/variables.h"] = gen_dir / "variables.h"
     if version == 3:
-        files["sources/buildDescription.xml"] = variables.build_description_fmi3(ident, sources)
+        files["sources/buildDescription.xml"] = variables.build_description_fmi3(ident, names)
     cfmu.pack_fmu(fmu, md, identifier=ident, fmi_version=version, library=library, files=files)
 
 
@@ -82,7 +83,7 @@ def build(out_dir: Path, force: bool = False) -> list[Path]:
         _generate(tmp)
         for version, fmu in zip((2, 3), fmus):
             lib = tmp / cfmu.library_name(FMUS[version])
-            _compile([SRC / f for f in _fmu_sources(version)], lib, tmp)
+            _compile(_fmu_sources(version), lib, tmp)
             _pack(fmu, version, lib, tmp)
     cfmu.write_stamp(stamp, digest)
     return fmus

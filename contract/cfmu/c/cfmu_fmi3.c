@@ -1,15 +1,15 @@
-/* FMI 3.0 co-simulation interface of the plant (thin: see glue.c). The FMI 3
- * API must export every common function; the ones a co-simulation plant
- * without clocks, arrays of other types or model exchange cannot serve return
- * fmi3Error with a log message. */
+/* FMI 3.0 co-simulation API of the shared glue (thin: see cfmu_glue.c). The
+ * FMI 3 API must export every common function; the ones a co-simulation model
+ * with Float64, Int32 and Boolean variables (scalars or Float64 arrays) and no
+ * clocks or model exchange cannot serve return fmi3Error with a log message. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "fmi3Functions.h"
-#include "glue.h"
+#include "cfmu_glue.h"
 
 typedef struct {
-    glue_t g;
+    cfmu_t g;
     fmi3InstanceEnvironment env;
     fmi3LogMessageCallback logger;
 } fmu3;
@@ -18,14 +18,14 @@ static void log3(void *ctx, int status, const char *category, const char *messag
     fmu3 *f = ctx;
     if (!f->logger) return;
     /* the FMI 3 callback carries no instance name: put it in the message */
-    char text[PLANT_MSG + 320];
+    char text[MODEL_MSG + 320];
     snprintf(text, sizeof text, "%s: %s", f->g.name, message);
     f->logger(f->env, (fmi3Status)status, category, text);
 }
 
 #define F ((fmu3 *)instance)
 #define CHECK_I do { if (!instance) return fmi3Error; } while (0)
-#define UNSUPPORTED(what) do { CHECK_I; glue_logf(&F->g, GLUE_ERROR, "%s is not supported by the plant", what); return fmi3Error; } while (0)
+#define UNSUPPORTED(what) do { CHECK_I; cfmu_logf(&F->g, CFMU_ERROR, "%s is not supported by " MODEL_NAME, what); return fmi3Error; } while (0)
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
 
@@ -40,7 +40,7 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String to
                                           fmi3Boolean visible, fmi3Boolean loggingOn,
                                           fmi3InstanceEnvironment env, fmi3LogMessageCallback logMessage) {
     (void)instanceName; (void)token; (void)resourcePath; (void)visible; (void)loggingOn;
-    if (logMessage) logMessage(env, fmi3Error, "logStatusError", "plant: only co-simulation is supported");
+    if (logMessage) logMessage(env, fmi3Error, "logStatusError", MODEL_NAME ": only co-simulation is supported");
     return NULL;
 }
 
@@ -52,18 +52,21 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String tok
                                          fmi3IntermediateUpdateCallback intermediateUpdate) {
     (void)resourcePath; (void)visible; (void)earlyReturnAllowed; (void)required; (void)nRequired;
     (void)intermediateUpdate;
-    if (!token || strcmp(token, PLANT_GUID) != 0 || eventModeUsed) {
+    if (!token || strcmp(token, MODEL_TOKEN) != 0 || eventModeUsed) {
         if (logMessage)
             logMessage(env, fmi3Error, "logStatusError",
-                       eventModeUsed ? "plant: event mode is not supported (hasEventMode = false)"
-                                     : "plant: instantiation token does not match this binary");
+                       eventModeUsed ? MODEL_NAME ": event mode is not supported (hasEventMode = false)"
+                                     : MODEL_NAME ": instantiation token does not match this binary");
         return NULL;
     }
     fmu3 *f = calloc(1, sizeof *f);
     if (!f) return NULL;
     f->env = env;
     f->logger = logMessage;
-    glue_init(&f->g, instanceName, loggingOn, log3, f);
+    if (cfmu_init(&f->g, instanceName, loggingOn, log3, f) >= CFMU_ERROR) {
+        free(f);
+        return NULL;
+    }
     return f;
 }
 
@@ -75,7 +78,7 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
                                                fmi3UnlockPreemptionCallback unlockPreemption) {
     (void)instanceName; (void)token; (void)resourcePath; (void)visible; (void)loggingOn;
     (void)clockUpdate; (void)lockPreemption; (void)unlockPreemption;
-    if (logMessage) logMessage(env, fmi3Error, "logStatusError", "plant: only co-simulation is supported");
+    if (logMessage) logMessage(env, fmi3Error, "logStatusError", MODEL_NAME ": only co-simulation is supported");
     return NULL;
 }
 
@@ -85,67 +88,47 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
     (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
     CHECK_I;
-    return (fmi3Status)glue_enter_init(&F->g, startTime);
+    return (fmi3Status)cfmu_enter_init(&F->g, startTime);
 }
-fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) { CHECK_I; return (fmi3Status)glue_exit_init(&F->g); }
+fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) { CHECK_I; return (fmi3Status)cfmu_exit_init(&F->g); }
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) { UNSUPPORTED("event mode"); }
-fmi3Status fmi3Terminate(fmi3Instance instance) { CHECK_I; return (fmi3Status)glue_terminate(&F->g); }
-fmi3Status fmi3Reset(fmi3Instance instance) { CHECK_I; return (fmi3Status)glue_reset(&F->g); }
+fmi3Status fmi3Terminate(fmi3Instance instance) { CHECK_I; return (fmi3Status)cfmu_terminate(&F->g); }
+fmi3Status fmi3Reset(fmi3Instance instance) { CHECK_I; return (fmi3Status)cfmu_reset(&F->g); }
 
-/* --- variable access: Float64, Int32, Boolean are the plant's types --- */
+/* --- variable access: Float64 (scalars and arrays), Int32, Boolean --- */
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 values[], size_t n) {
     CHECK_I;
-    if (n != nvr) { glue_logf(&F->g, GLUE_ERROR, "GetFloat64: the plant has scalar variables only (nValues must equal nValueReferences)"); return fmi3Error; }
-    return (fmi3Status)glue_get(&F->g, vr, nvr, 'r', values, NULL);
+    return (fmi3Status)cfmu_get(&F->g, vr, nvr, 'r', values, NULL, n);
 }
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 values[], size_t n) {
     CHECK_I;
-    if (n != nvr) { glue_logf(&F->g, GLUE_ERROR, "SetFloat64: nValues must equal nValueReferences"); return fmi3Error; }
-    return (fmi3Status)glue_set(&F->g, vr, nvr, 'r', values, NULL);
+    return (fmi3Status)cfmu_set(&F->g, vr, nvr, 'r', values, NULL, n);
 }
-fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Int32 values[], size_t n) {
-    CHECK_I;
-    if (n != nvr) return fmi3Error;
-    int tmp[64];
-    for (size_t i = 0; i < nvr; i += 64) {
-        size_t m = nvr - i < 64 ? nvr - i : 64;
-        fmi3Status s = (fmi3Status)glue_get(&F->g, vr + i, m, 'i', NULL, tmp);
-        if (s != fmi3OK) return s;
-        for (size_t j = 0; j < m; j++) values[i + j] = tmp[j];
+/* Int32 and Boolean are scalars, one int each in the glue (fmi3Boolean is a bool) */
+#define INT_ACCESS(T, NAME, KIND, FROM_INT)                                                                    \
+    fmi3Status fmi3Get##NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, T values[], size_t n) { \
+        CHECK_I;                                                                                               \
+        if (n != nvr) { cfmu_logf(&F->g, CFMU_ERROR, "Get" #NAME ": scalars only (nValues = nValueReferences)"); return fmi3Error; } \
+        for (size_t i = 0; i < nvr; i++) {                                                                     \
+            int v = 0;                                                                                         \
+            fmi3Status s = (fmi3Status)cfmu_get(&F->g, vr + i, 1, KIND, NULL, &v, 1);                          \
+            if (s != fmi3OK) return s;                                                                         \
+            values[i] = FROM_INT;                                                                              \
+        }                                                                                                      \
+        return fmi3OK;                                                                                         \
+    }                                                                                                          \
+    fmi3Status fmi3Set##NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const T values[], size_t n) { \
+        CHECK_I;                                                                                               \
+        if (n != nvr) { cfmu_logf(&F->g, CFMU_ERROR, "Set" #NAME ": scalars only (nValues = nValueReferences)"); return fmi3Error; } \
+        for (size_t i = 0; i < nvr; i++) {                                                                     \
+            int v = (int)values[i];                                                                            \
+            fmi3Status s = (fmi3Status)cfmu_set(&F->g, vr + i, 1, KIND, NULL, &v, 1);                          \
+            if (s != fmi3OK) return s;                                                                         \
+        }                                                                                                      \
+        return fmi3OK;                                                                                         \
     }
-    return fmi3OK;
-}
-fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Int32 values[], size_t n) {
-    CHECK_I;
-    if (n != nvr) return fmi3Error;
-    for (size_t i = 0; i < nvr; i++) {
-        int v = values[i];
-        fmi3Status s = (fmi3Status)glue_set(&F->g, vr + i, 1, 'i', NULL, &v);
-        if (s != fmi3OK) return s;
-    }
-    return fmi3OK;
-}
-fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Boolean values[], size_t n) {
-    CHECK_I;
-    if (n != nvr) return fmi3Error;
-    for (size_t i = 0; i < nvr; i++) {
-        int v = 0;
-        fmi3Status s = (fmi3Status)glue_get(&F->g, vr + i, 1, 'b', NULL, &v);
-        if (s != fmi3OK) return s;
-        values[i] = v != 0;
-    }
-    return fmi3OK;
-}
-fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Boolean values[], size_t n) {
-    CHECK_I;
-    if (n != nvr) return fmi3Error;
-    for (size_t i = 0; i < nvr; i++) {
-        int v = values[i] ? 1 : 0;
-        fmi3Status s = (fmi3Status)glue_set(&F->g, vr + i, 1, 'b', NULL, &v);
-        if (s != fmi3OK) return s;
-    }
-    return fmi3OK;
-}
+INT_ACCESS(fmi3Int32, Int32, 'i', (fmi3Int32)v)
+INT_ACCESS(fmi3Boolean, Boolean, 'b', v != 0)
 
 #define NO_VARS_GET(T, NAME) \
     fmi3Status fmi3Get##NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, T values[], size_t n) { \
@@ -191,17 +174,17 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
 }
 
 /* --- FMU state --- */
-fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *s) { CHECK_I; return (fmi3Status)glue_get_state(&F->g, s); }
-fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState s) { CHECK_I; return (fmi3Status)glue_set_state(&F->g, s); }
-fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *s) { (void)instance; if (s) glue_free_state(s); return fmi3OK; }
+fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *s) { CHECK_I; return (fmi3Status)cfmu_get_state(&F->g, s); }
+fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState s) { CHECK_I; return (fmi3Status)cfmu_set_state(&F->g, s); }
+fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *s) { (void)instance; if (s) cfmu_free_state(s); return fmi3OK; }
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState s, size_t *size) {
-    (void)s; CHECK_I; *size = glue_serialized_size(); return fmi3OK;
+    (void)s; CHECK_I; *size = cfmu_serialized_size(); return fmi3OK;
 }
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState s, fmi3Byte data[], size_t size) {
-    CHECK_I; return (fmi3Status)glue_serialize(&F->g, s, data, size);
+    CHECK_I; return (fmi3Status)cfmu_serialize(&F->g, s, data, size);
 }
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte data[], size_t size, fmi3FMUState *s) {
-    CHECK_I; return (fmi3Status)glue_deserialize(&F->g, data, size, s);
+    CHECK_I; return (fmi3Status)cfmu_deserialize(&F->g, data, size, s);
 }
 
 fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference u[], size_t nu,
@@ -279,11 +262,11 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Float64 h, fmi3B
                       fmi3Float64 *lastSuccessfulTime) {
     (void)noSetFMUStatePriorToCurrentPoint;
     CHECK_I;
-    fmi3Status s = (fmi3Status)glue_do_step(&F->g, t, h);
+    fmi3Status s = (fmi3Status)cfmu_do_step(&F->g, t, h);
     if (eventHandlingNeeded) *eventHandlingNeeded = fmi3False;
     if (terminateSimulation) *terminateSimulation = fmi3False;
     if (earlyReturn) *earlyReturn = fmi3False;
-    if (lastSuccessfulTime) *lastSuccessfulTime = F->g.plant.time;
+    if (lastSuccessfulTime) *lastSuccessfulTime = model_time(&F->g);
     return s;
 }
 fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference clock, fmi3Float64 t) {

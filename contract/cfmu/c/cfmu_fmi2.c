@@ -1,11 +1,11 @@
-/* FMI 2.0 co-simulation interface of the plant (thin: see glue.c). */
+/* FMI 2.0 co-simulation API of the shared glue (thin: see cfmu_glue.c). */
 #include <stdlib.h>
 #include <string.h>
 #include "fmi2Functions.h"
-#include "glue.h"
+#include "cfmu_glue.h"
 
 typedef struct {
-    glue_t g;
+    cfmu_t g;
     fmi2CallbackFunctions cb;
 } fmu2;
 
@@ -13,7 +13,7 @@ static void log_fmi2(void *ctx, int status, const char *category, const char *me
     fmu2 *f = ctx;
     if (!f->cb.logger) return;
     /* the logger treats the message as a printf format: neutralise '%' */
-    char safe[PLANT_MSG + 160];
+    char safe[MODEL_MSG + 160];
     size_t i = 0;
     for (; message[i] && i + 1 < sizeof safe; i++) safe[i] = message[i] == '%' ? '#' : message[i];
     safe[i] = 0;
@@ -38,17 +38,20 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
     (void)fmuResourceLocation; (void)visible;
     if (!functions) return NULL;
-    if (fmuType != fmi2CoSimulation || !fmuGUID || strcmp(fmuGUID, PLANT_GUID) != 0) {
+    if (fmuType != fmi2CoSimulation || !fmuGUID || strcmp(fmuGUID, MODEL_TOKEN) != 0) {
         if (functions->logger)
             functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError",
-                              fmuType != fmi2CoSimulation ? "plant: only co-simulation is supported"
-                                                          : "plant: GUID does not match this binary");
+                              fmuType != fmi2CoSimulation ? MODEL_NAME ": only co-simulation is supported"
+                                                          : MODEL_NAME ": GUID does not match this binary");
         return NULL;
     }
     fmu2 *f = calloc(1, sizeof *f);
     if (!f) return NULL;
     f->cb = *functions;
-    glue_init(&f->g, instanceName, loggingOn, log_fmi2, f);
+    if (cfmu_init(&f->g, instanceName, loggingOn, log_fmi2, f) >= CFMU_ERROR) {
+        free(f);
+        return NULL;
+    }
     return f;
 }
 
@@ -63,72 +66,72 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     return fmi2OK;
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) { CHECK_C(c); return (fmi2Status)glue_enter_init(&F->g, F->g.t_start); }
-fmi2Status fmi2ExitInitializationMode(fmi2Component c) { CHECK_C(c); return (fmi2Status)glue_exit_init(&F->g); }
-fmi2Status fmi2Terminate(fmi2Component c) { CHECK_C(c); return (fmi2Status)glue_terminate(&F->g); }
-fmi2Status fmi2Reset(fmi2Component c) { CHECK_C(c); return (fmi2Status)glue_reset(&F->g); }
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) { CHECK_C(c); return (fmi2Status)cfmu_enter_init(&F->g, F->g.t_start); }
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) { CHECK_C(c); return (fmi2Status)cfmu_exit_init(&F->g); }
+fmi2Status fmi2Terminate(fmi2Component c) { CHECK_C(c); return (fmi2Status)cfmu_terminate(&F->g); }
+fmi2Status fmi2Reset(fmi2Component c) { CHECK_C(c); return (fmi2Status)cfmu_reset(&F->g); }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
     CHECK_C(c);
-    return (fmi2Status)glue_get(&F->g, vr, n, 'r', value, NULL);
+    return (fmi2Status)cfmu_get(&F->g, vr, n, 'r', value, NULL, n);
 }
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer value[]) {
     CHECK_C(c);
-    return (fmi2Status)glue_get(&F->g, vr, n, 'i', NULL, value);
+    return (fmi2Status)cfmu_get(&F->g, vr, n, 'i', NULL, value, n);
 }
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean value[]) {
     CHECK_C(c);
-    return (fmi2Status)glue_get(&F->g, vr, n, 'b', NULL, value);  /* fmi2Boolean is int */
+    return (fmi2Status)cfmu_get(&F->g, vr, n, 'b', NULL, value, n);  /* fmi2Boolean is int */
 }
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String value[]) {
     (void)vr; (void)value;
     CHECK_C(c);
     if (n == 0) return fmi2OK;
-    glue_logf(&F->g, GLUE_ERROR, "the plant has no String variables");
+    cfmu_logf(&F->g, CFMU_ERROR, MODEL_NAME " has no String variables");
     return fmi2Error;
 }
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
     CHECK_C(c);
-    return (fmi2Status)glue_set(&F->g, vr, n, 'r', value, NULL);
+    return (fmi2Status)cfmu_set(&F->g, vr, n, 'r', value, NULL, n);
 }
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[]) {
     CHECK_C(c);
-    return (fmi2Status)glue_set(&F->g, vr, n, 'i', NULL, value);
+    return (fmi2Status)cfmu_set(&F->g, vr, n, 'i', NULL, value, n);
 }
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean value[]) {
     CHECK_C(c);
-    return (fmi2Status)glue_set(&F->g, vr, n, 'b', NULL, value);
+    return (fmi2Status)cfmu_set(&F->g, vr, n, 'b', NULL, value, n);
 }
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String value[]) {
     (void)vr; (void)value;
     CHECK_C(c);
     if (n == 0) return fmi2OK;
-    glue_logf(&F->g, GLUE_ERROR, "the plant has no String variables");
+    cfmu_logf(&F->g, CFMU_ERROR, MODEL_NAME " has no String variables");
     return fmi2Error;
 }
 
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) { CHECK_C(c); return (fmi2Status)glue_get_state(&F->g, s); }
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) { CHECK_C(c); return (fmi2Status)glue_set_state(&F->g, s); }
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) { (void)c; if (s) glue_free_state(s); return fmi2OK; }
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) { CHECK_C(c); return (fmi2Status)cfmu_get_state(&F->g, s); }
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) { CHECK_C(c); return (fmi2Status)cfmu_set_state(&F->g, s); }
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) { (void)c; if (s) cfmu_free_state(s); return fmi2OK; }
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *size) {
     (void)s; CHECK_C(c);
-    *size = glue_serialized_size();
+    *size = cfmu_serialized_size();
     return fmi2OK;
 }
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte data[], size_t size) {
     CHECK_C(c);
-    return (fmi2Status)glue_serialize(&F->g, s, (unsigned char *)data, size);
+    return (fmi2Status)cfmu_serialize(&F->g, s, (unsigned char *)data, size);
 }
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte data[], size_t size, fmi2FMUstate *s) {
     CHECK_C(c);
-    return (fmi2Status)glue_deserialize(&F->g, (const unsigned char *)data, size, s);
+    return (fmi2Status)cfmu_deserialize(&F->g, (const unsigned char *)data, size, s);
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
                                         const fmi2ValueReference z[], size_t nz, const fmi2Real dv[], fmi2Real dz[]) {
     (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz;
     CHECK_C(c);
-    glue_logf(&F->g, GLUE_ERROR, "directional derivatives are not provided");
+    cfmu_logf(&F->g, CFMU_ERROR, "directional derivatives are not provided");
     return fmi2Error;
 }
 
@@ -136,21 +139,21 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
                                        const fmi2Integer order[], const fmi2Real value[]) {
     (void)vr; (void)n; (void)order; (void)value;
     CHECK_C(c);
-    glue_logf(&F->g, GLUE_ERROR, "input derivatives are not supported (canInterpolateInputs = false)");
+    cfmu_logf(&F->g, CFMU_ERROR, "input derivatives are not supported (canInterpolateInputs = false)");
     return fmi2Error;
 }
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                         const fmi2Integer order[], fmi2Real value[]) {
     (void)vr; (void)n; (void)order; (void)value;
     CHECK_C(c);
-    glue_logf(&F->g, GLUE_ERROR, "output derivatives are not provided (maxOutputDerivativeOrder = 0)");
+    cfmu_logf(&F->g, CFMU_ERROR, "output derivatives are not provided (maxOutputDerivativeOrder = 0)");
     return fmi2Error;
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     (void)noSetFMUStatePriorToCurrentPoint;
     CHECK_C(c);
-    return (fmi2Status)glue_do_step(&F->g, t, h);
+    return (fmi2Status)cfmu_do_step(&F->g, t, h);
 }
 fmi2Status fmi2CancelStep(fmi2Component c) { CHECK_C(c); return fmi2Error; }
 
@@ -159,7 +162,7 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *va
 }
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
     CHECK_C(c);
-    if (s == fmi2LastSuccessfulTime) { *value = F->g.plant.time; return fmi2OK; }
+    if (s == fmi2LastSuccessfulTime) { *value = model_time(&F->g); return fmi2OK; }
     return fmi2Discard;
 }
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
