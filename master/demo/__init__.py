@@ -15,7 +15,7 @@ from xml.sax.saxutils import escape
 from proxops.contract import cfmu, si
 
 HERE = Path(__file__).resolve().parent
-SOURCES = ("models.h", "fmi2_glue.c", "fmi3_glue.c")
+MODEL_FILES = ("config.h", "model.c")   # the demo's side of the shared FMI glue
 DEFAULT_OUT = HERE.parent.parent / "fmus"
 
 # name, vr, causality, variability, start, unit, description
@@ -150,15 +150,17 @@ def build(model="decay", fmi="2.0", unit=None, interfaces=("cs",), out_dir=None,
     ident = name
     guid, md = model_description(model, unit, "2.0" if tag == "fmi2" else "3.0", interfaces, ident,
                                  variable_step)
-    stamp = hashlib.sha1(md.encode() + b"".join((HERE / s).read_bytes() for s in SOURCES)).hexdigest()
+    sources = [HERE / "model.c", *cfmu.glue_sources(tag[-1])]
+    shipped = [HERE / f for f in MODEL_FILES] + cfmu.glue_sources(tag[-1]) + list(cfmu.GLUE_HEADERS)
+    stamp = cfmu.digest(md, *shipped)
     stamp_file = out_dir / ".stamps" / f"{name}.sha1"
     if not force and cfmu.up_to_date(stamp_file, stamp, [target]):
         return target
-    glue = HERE / ("fmi2_glue.c" if tag == "fmi2" else "fmi3_glue.c")
-    cfmu.build_fmu(target, md, identifier=ident, fmi_version=tag[-1], sources=[glue], include_dirs=[HERE],
+    cfmu.build_fmu(target, md, identifier=ident, fmi_version=tag[-1], sources=sources,
+                   include_dirs=[HERE, cfmu.GLUE_DIR],
                    defines=[f'DEMO_GUID="{guid}"', f"DEMO_GAIN={1 if model == 'gain' else 0}"],
                    cflags=("-shared", "-fPIC", "-O2", "-std=c11", "-Wall", "-Wextra"),
-                   files={f"sources/{s}": HERE / s for s in SOURCES})
+                   files={f"sources/{f.name}": f for f in shipped})
     cfmu.write_stamp(stamp_file, stamp)
     return target
 

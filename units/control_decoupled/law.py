@@ -23,8 +23,9 @@ law tracks, so a comparison of the two compares laws, not guidance:
   scaled by the stack's constant inertias, with the phase-B gains.
 
 The expressions are turned into plain C by CasADi's code generator
-(:func:`generate`); the FMI 3.0 glue (``src/fmu3.c``) holds the variables,
-reads the phase input and runs the FMI state machine. CasADi's own FMU export
+(:func:`generate`); the law's side of the shared FMI glue (``src/model.c``)
+holds the variables and reads the phase input, the shared glue runs the FMI
+state machine. CasADi's own FMU export
 (``DaeBuilder.export_fmu``) was tried first and is not used: it produces model
 exchange only and no Integer inputs or outputs (the slot's ``phase``), CasADi
 3.8.2.

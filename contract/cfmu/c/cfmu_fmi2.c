@@ -1,4 +1,5 @@
-/* FMI 2.0 co-simulation API of the shared glue (thin: see cfmu_glue.c). */
+/* FMI 2.0 API of the shared glue (thin: see cfmu_glue.c): co-simulation, and
+ * model exchange for a model with MODEL_NX continuous states. */
 #include <stdlib.h>
 #include <string.h>
 #include "fmi2Functions.h"
@@ -38,11 +39,16 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
     (void)fmuResourceLocation; (void)visible;
     if (!functions) return NULL;
-    if (fmuType != fmi2CoSimulation || !fmuGUID || strcmp(fmuGUID, MODEL_TOKEN) != 0) {
+#ifdef MODEL_NX
+    const int type_ok = fmuType == fmi2CoSimulation || fmuType == fmi2ModelExchange;
+#else
+    const int type_ok = fmuType == fmi2CoSimulation;
+#endif
+    if (!type_ok || !fmuGUID || strcmp(fmuGUID, MODEL_TOKEN) != 0) {
         if (functions->logger)
             functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError",
-                              fmuType != fmi2CoSimulation ? MODEL_NAME ": only co-simulation is supported"
-                                                          : MODEL_NAME ": GUID does not match this binary");
+                              !type_ok ? MODEL_NAME ": only co-simulation is supported"
+                                       : MODEL_NAME ": GUID does not match this binary");
         return NULL;
     }
     fmu2 *f = calloc(1, sizeof *f);
@@ -176,3 +182,39 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
     (void)s; (void)value; CHECK_C(c); return fmi2Discard;
 }
+
+/* --- model exchange: for a model whose config.h defines MODEL_NX continuous states
+ * (no event indicators, no discrete states) --- */
+#ifdef MODEL_NX
+#define CHECK_NX(n) do { if ((n) != MODEL_NX) { cfmu_logf(&F->g, CFMU_ERROR, "%zu continuous states asked for, " MODEL_NAME " has %d", (size_t)(n), MODEL_NX); return fmi2Error; } } while (0)
+fmi2Status fmi2EnterEventMode(fmi2Component c) { CHECK_C(c); return fmi2OK; }
+fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
+    CHECK_C(c);
+    memset(info, 0, sizeof *info);
+    return fmi2OK;
+}
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) { CHECK_C(c); return fmi2OK; }
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation) {
+    (void)noSetFMUStatePriorToCurrentPoint;
+    CHECK_C(c);
+    *enterEventMode = *terminateSimulation = fmi2False;
+    return fmi2OK;
+}
+fmi2Status fmi2SetTime(fmi2Component c, fmi2Real t) { CHECK_C(c); model_set_time(&F->g, t); return fmi2OK; }
+fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t n) {
+    CHECK_C(c); CHECK_NX(n); return (fmi2Status)model_set_states(&F->g, x);
+}
+fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real dx[], size_t n) {
+    CHECK_C(c); CHECK_NX(n); return (fmi2Status)model_derivatives(&F->g, dx);
+}
+fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real z[], size_t n) {
+    (void)z; CHECK_C(c); return n == 0 ? fmi2OK : fmi2Error;
+}
+fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t n) {
+    CHECK_C(c); CHECK_NX(n); return (fmi2Status)model_get_states(&F->g, x);
+}
+fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x[], size_t n) {
+    CHECK_C(c); CHECK_NX(n); for (size_t k = 0; k < n; k++) x[k] = 1.0; return fmi2OK;
+}
+#endif

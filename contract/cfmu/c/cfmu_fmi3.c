@@ -36,27 +36,11 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, siz
     return fmi3OK;
 }
 
-fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String token, fmi3String resourcePath,
-                                          fmi3Boolean visible, fmi3Boolean loggingOn,
-                                          fmi3InstanceEnvironment env, fmi3LogMessageCallback logMessage) {
-    (void)instanceName; (void)token; (void)resourcePath; (void)visible; (void)loggingOn;
-    if (logMessage) logMessage(env, fmi3Error, "logStatusError", MODEL_NAME ": only co-simulation is supported");
-    return NULL;
-}
-
-fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String token, fmi3String resourcePath,
-                                         fmi3Boolean visible, fmi3Boolean loggingOn, fmi3Boolean eventModeUsed,
-                                         fmi3Boolean earlyReturnAllowed, const fmi3ValueReference required[],
-                                         size_t nRequired, fmi3InstanceEnvironment env,
-                                         fmi3LogMessageCallback logMessage,
-                                         fmi3IntermediateUpdateCallback intermediateUpdate) {
-    (void)resourcePath; (void)visible; (void)earlyReturnAllowed; (void)required; (void)nRequired;
-    (void)intermediateUpdate;
-    if (!token || strcmp(token, MODEL_TOKEN) != 0 || eventModeUsed) {
+static fmi3Instance instantiate(fmi3String instanceName, fmi3String token, fmi3Boolean loggingOn,
+                                fmi3InstanceEnvironment env, fmi3LogMessageCallback logMessage) {
+    if (!token || strcmp(token, MODEL_TOKEN) != 0) {
         if (logMessage)
-            logMessage(env, fmi3Error, "logStatusError",
-                       eventModeUsed ? MODEL_NAME ": event mode is not supported (hasEventMode = false)"
-                                     : MODEL_NAME ": instantiation token does not match this binary");
+            logMessage(env, fmi3Error, "logStatusError", MODEL_NAME ": instantiation token does not match this binary");
         return NULL;
     }
     fmu3 *f = calloc(1, sizeof *f);
@@ -68,6 +52,35 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String tok
         return NULL;
     }
     return f;
+}
+
+fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String token, fmi3String resourcePath,
+                                          fmi3Boolean visible, fmi3Boolean loggingOn,
+                                          fmi3InstanceEnvironment env, fmi3LogMessageCallback logMessage) {
+    (void)resourcePath; (void)visible;
+#ifdef MODEL_NX
+    return instantiate(instanceName, token, loggingOn, env, logMessage);
+#else
+    (void)instanceName; (void)token; (void)loggingOn;
+    if (logMessage) logMessage(env, fmi3Error, "logStatusError", MODEL_NAME ": only co-simulation is supported");
+    return NULL;
+#endif
+}
+
+fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String token, fmi3String resourcePath,
+                                         fmi3Boolean visible, fmi3Boolean loggingOn, fmi3Boolean eventModeUsed,
+                                         fmi3Boolean earlyReturnAllowed, const fmi3ValueReference required[],
+                                         size_t nRequired, fmi3InstanceEnvironment env,
+                                         fmi3LogMessageCallback logMessage,
+                                         fmi3IntermediateUpdateCallback intermediateUpdate) {
+    (void)resourcePath; (void)visible; (void)earlyReturnAllowed; (void)required; (void)nRequired;
+    (void)intermediateUpdate;
+    if (eventModeUsed) {
+        if (logMessage)
+            logMessage(env, fmi3Error, "logStatusError", MODEL_NAME ": event mode is not supported (hasEventMode = false)");
+        return NULL;
+    }
+    return instantiate(instanceName, token, loggingOn, env, logMessage);
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String token, fmi3String resourcePath,
@@ -91,7 +104,6 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
     return (fmi3Status)cfmu_enter_init(&F->g, startTime);
 }
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) { CHECK_I; return (fmi3Status)cfmu_exit_init(&F->g); }
-fmi3Status fmi3EnterEventMode(fmi3Instance instance) { UNSUPPORTED("event mode"); }
 fmi3Status fmi3Terminate(fmi3Instance instance) { CHECK_I; return (fmi3Status)cfmu_terminate(&F->g); }
 fmi3Status fmi3Reset(fmi3Instance instance) { CHECK_I; return (fmi3Status)cfmu_reset(&F->g); }
 
@@ -230,13 +242,54 @@ fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference 
                                 const fmi3UInt64 c[], const fmi3UInt64 r[]) {
     (void)vr; (void)n; (void)c; (void)r; UNSUPPORTED("clocks");
 }
+
+/* --- model exchange: for a model whose config.h defines MODEL_NX continuous states
+ * (no event indicators, no discrete states) --- */
+#ifdef MODEL_NX
+#define CHECK_NX(n) do { if ((n) != MODEL_NX) { cfmu_logf(&F->g, CFMU_ERROR, "%zu continuous states asked for, " MODEL_NAME " has %d", (size_t)(n), MODEL_NX); return fmi3Error; } } while (0)
+fmi3Status fmi3EnterEventMode(fmi3Instance instance) { CHECK_I; return fmi3OK; }
+fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) { CHECK_I; return fmi3OK; }
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *needed, fmi3Boolean *terminate,
+                                    fmi3Boolean *nominalsChanged, fmi3Boolean *valuesChanged,
+                                    fmi3Boolean *nextEventDefined, fmi3Float64 *nextEventTime) {
+    CHECK_I;
+    *needed = *terminate = *nominalsChanged = *valuesChanged = *nextEventDefined = fmi3False;
+    *nextEventTime = 0.0;
+    return fmi3OK;
+}
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) { CHECK_I; return fmi3OK; }
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation) {
+    (void)noSetFMUStatePriorToCurrentPoint;
+    CHECK_I;
+    *enterEventMode = *terminateSimulation = fmi3False;
+    return fmi3OK;
+}
+fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 t) { CHECK_I; model_set_time(&F->g, t); return fmi3OK; }
+fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 x[], size_t n) {
+    CHECK_I; CHECK_NX(n); return (fmi3Status)model_set_states(&F->g, x);
+}
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 d[], size_t n) {
+    CHECK_I; CHECK_NX(n); return (fmi3Status)model_derivatives(&F->g, d);
+}
+fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 e[], size_t n) {
+    (void)e; CHECK_I; return n == 0 ? fmi3OK : fmi3Error;
+}
+fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t n) {
+    CHECK_I; CHECK_NX(n); return (fmi3Status)model_get_states(&F->g, x);
+}
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t n) {
+    CHECK_I; CHECK_NX(n); for (size_t k = 0; k < n; k++) x[k] = 1.0; return fmi3OK;
+}
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *n) { CHECK_I; *n = 0; return fmi3OK; }
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *n) { CHECK_I; *n = MODEL_NX; return fmi3OK; }
+#else
+fmi3Status fmi3EnterEventMode(fmi3Instance instance) { UNSUPPORTED("event mode"); }
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) { UNSUPPORTED("EvaluateDiscreteStates"); }
 fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *a, fmi3Boolean *b, fmi3Boolean *c,
                                     fmi3Boolean *d, fmi3Boolean *e, fmi3Float64 *f) {
     (void)a; (void)b; (void)c; (void)d; (void)e; (void)f; UNSUPPORTED("UpdateDiscreteStates");
 }
-
-/* --- model exchange: not provided --- */
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) { UNSUPPORTED("model exchange"); }
 fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean a, fmi3Boolean *b, fmi3Boolean *c) {
     (void)a; (void)b; (void)c; UNSUPPORTED("model exchange");
@@ -249,6 +302,7 @@ fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t n) { (void)x; (void)n; UNSUPPORTED("model exchange"); }
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *n) { (void)n; UNSUPPORTED("model exchange"); }
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *n) { (void)n; UNSUPPORTED("model exchange"); }
+#endif
 
 /* --- co-simulation --- */
 fmi3Status fmi3EnterStepMode(fmi3Instance instance) { CHECK_I; return fmi3OK; }

@@ -9,6 +9,8 @@
  *   MODEL_NAME       short name for messages ("plant")
  *   MODEL_TOKEN      the FMI 2.0 guid / FMI 3.0 instantiationToken
  *   MODEL_MSG        room for one log message (bytes)
+ *   MODEL_NX         (optional) number of continuous states: the glue then
+ *                    offers model exchange too (no event indicators)
  * and model.c implements the model_* functions below. */
 #ifndef CFMU_GLUE_H
 #define CFMU_GLUE_H
@@ -68,5 +70,13 @@ double model_time(const cfmu_t *g);
 /* one value reference: at most `room` values; *count = how many it took */
 int model_get(cfmu_t *g, unsigned vr, char kind, double *real, int *integer, size_t room, size_t *count);
 int model_set(cfmu_t *g, unsigned vr, char kind, const double *real, const int *integer, size_t room, size_t *count);
+
+#ifdef MODEL_NX
+/* model exchange: MODEL_NX continuous states, their derivatives, the time */
+int model_get_states(cfmu_t *g, double *x);
+int model_set_states(cfmu_t *g, const double *x);
+int model_derivatives(cfmu_t *g, double *dx);
+void model_set_time(cfmu_t *g, double t);
+#endif
 
 #endif
