@@ -113,7 +113,7 @@ class FmuFile:
         self.variables = {v.name: v for v in self.md.modelVariables}
         self._tmp = None
         self._dir = None
-        self.n_instances = 0
+        self.n_instances = 0  # in the master's process (canBeInstantiatedOnlyOncePerProcess)
 
     @property
     def is_fmi3(self) -> bool:

@@ -125,10 +125,12 @@ class System:
                     self.files[skey] = FmuFile(path, safety_check=self._safety_check,
                                                structural=structural)
                 fmu = self.files[skey]
-            if fmu.n_instances and fmu.md.coSimulation is not None and \
+            # an isolated instance has a process of its own: only in-process ones count
+            if not spec.isolate and fmu.n_instances and fmu.md.coSimulation is not None and \
                     fmu.md.coSimulation.canBeInstantiatedOnlyOncePerProcess:
                 raise ScenarioError("this FMU can be instantiated only once per process",
-                                    file=path, instance=name)
+                                    file=path, instance=name,
+                                    hint="isolate = true runs an instance in a process of its own")
             interface = _interface(fmu, spec, self.scenario.path)
             if interface == "me":
                 from .me import MEInstance, integrator_options
@@ -141,7 +143,7 @@ class System:
                 inst = MEInstance(name, fmu, spec.step_ticks, spec.integrator)
             else:
                 inst = Instance(name, fmu, spec.step_ticks)
-            fmu.n_instances += 1
+            fmu.n_instances += 0 if spec.isolate else 1  # instances in the master's process
             self.nodes[name] = Node(instance=inst, spec=spec)
             self._check_parameters(name, spec, fmu)
 

@@ -159,3 +159,23 @@ def test_isolated_python_units_give_the_same_numbers_in_sc2_leo(tmp_path):
     images = [data for topic, _, data in runs[()] if topic == "/camera_cs/image"]
     assert len(runs[()]) > 100 and len(images) >= 5  # the camera's JPEGs, 5 Hz
     assert runs[("guidance", "camera_cs")] == runs[()]
+
+
+def test_an_fmu_instantiable_once_per_process_runs_twice_when_isolated(tmp_path, demo_fmus,
+                                                                       scenario_file):
+    once = fmu_factory.edit_model_description(
+        demo_fmus("decay", "2.0"), tmp_path / "once.fmu",
+        lambda root: root.find("CoSimulation").set("canBeInstantiatedOnlyOncePerProcess", "true"))
+
+    def scenario(isolate_second):
+        return scenario_file({"a": {"fmu": str(once), "step": 0.1},
+                              "b": {"fmu": str(once), "step": 0.1, "isolate": isolate_second}},
+                             ["a.y -> b.u"], name=f"once_{isolate_second}")
+
+    proc = start(["run", scenario(False), "--out", tmp_path / "o1", "--quiet", "--no-report"])
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 2
+    assert "instance 'b': this FMU can be instantiated only once per process (isolate = true " \
+           "runs an instance in a process of its own)" in one_line(err)
+    s, result = run_scenario(scenario(True), out_dir=tmp_path / "o2")
+    assert result.error is None and s["instances"]["b"]["isolated"]
