@@ -131,8 +131,6 @@ def _structured(params: dict) -> dict:
 @pytest.mark.parametrize("name", ["sc1_geo.toml", "sc1_geo_ideal.toml"])
 def test_sc1_values_agree_with_the_unit_presets(name):
     from proxops.units.common import spacecraft
-    from proxops.units.control.slave import preset_parameters as control_preset
-    from proxops.units.guidance.slave import preset_parameters as guidance_preset
     from proxops.units.plant.variables import preset_parameters as plant_preset
 
     inst = read(name)["instance"]
@@ -141,16 +139,6 @@ def test_sc1_values_agree_with_the_unit_presets(name):
     for key, value in plant.items():
         if key in preset:
             assert value == pytest.approx(preset[key]), f"plant.{key}"
-    control = {**inst["control"].get("parameters", {}), **inst["control"].get("tuning", {})}
-    for key, value in control_preset("sc1").items():
-        if key in control:
-            assert control[key] == pytest.approx(value), f"control.{key}"
-    assert control["nominal_preset"] == 1
-    guidance = {**inst["guidance"].get("parameters", {}), **inst["guidance"].get("tuning", {})}
-    for key, value in guidance_preset("sc1").items():
-        if key in guidance:
-            assert guidance[key] == pytest.approx(value), f"guidance.{key}"
-    assert guidance["nominal_preset"] == 1 and guidance["t_grasp_s"] == 75.0
 
 
 def test_sc1_navigation_agrees_with_its_preset_and_the_cameras():

@@ -1,9 +1,22 @@
 """Chaser + 7-DoF arm as a pinocchio free-flyer model, and plain forward kinematics.
 
-The arm's kinematic description (:class:`Arm`) lives here, so the controller's
-nominal model, the navigation's and the camera's kinematics and the plant FMU
-share one convention (written down in units/plant/README.md: joint frames offset
-along the previous z axis, never rotated, axes z-y-z-y-z-y-z).
+The bodies are plain data (:class:`Arm`, :class:`ChaserBody`,
+:class:`TargetBody`) that each unit builds from its own FMU parameters, which the
+scenario fills from its ``[system]`` table: the controller's nominal model, the
+guidance's, the navigation's and the camera's kinematics share this one
+description, and the C plant the same convention (units/plant/README.md):
+
+* C is the geometric centre of the chaser bus; the bus CoM is at ``r_Ccom_C``.
+* The arm is mounted at frame A0 (``r_A0_C``, ``q_C_A0``; the scenarios put it on
+  the +x_C face with z_A0 = +x_C).
+* Seven revolute joints, axes z-y-z-y-z-y-z (SRS). Joint frames are offset along
+  the previous frame's z axis, never rotated (all joint placements are pure
+  translations): J1 at A0, J2 at +li, J3 at +0, J4 at +l1 (elbow), J5 at +l2,
+  J6 at +0 (wrist), J7 at +lf; the end-effector frame E is +lo beyond J7 with the
+  J7 axes. ``q = 0`` is the fully stretched arm along z_A0 (singular).
+* Body k is rigidly attached after joint k. Bodies 1, 3, 4, 6, 7 are solid
+  cylinders carrying segments li, l1, l2, lf, lo (CoM half way); bodies 2 and 5
+  are short joint housings (cylinder of length 2·radius, CoM at the joint).
 
 pinocchio conventions used here (and by the plant's debug entry points):
 configuration ``[r_C_W (3), quaternion x, y, z, w (4), q (7)]`` — note pinocchio is
@@ -19,12 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from typing import TYPE_CHECKING
-
 from . import quaternion as quat
-
-if TYPE_CHECKING:  # the bus and target descriptions a caller passes
-    from .spacecraft import Chaser, Target
 
 JOINT_NAMES = tuple(f"J{k}" for k in range(1, 8))
 # joint k rotates about this axis of its own frame (SRS: z-y-z-y-z-y-z)
@@ -42,6 +50,14 @@ def cylinder_inertia(mass_kg: float, radius_m: float, length_m: float) -> np.nda
     i_axial = 0.5 * mass_kg * radius_m**2
     i_trans = mass_kg * (3.0 * radius_m**2 + length_m**2) / 12.0
     return np.diag([i_trans, i_trans, i_axial])
+
+
+def inertia_matrix(entries6) -> np.ndarray:
+    """3×3 inertia tensor from its entries ``[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]``
+    (the plant's and the scenarios' order; the off-diagonal values are the
+    tensor's entries as they stand)."""
+    xx, yy, zz, xy, xz, yz = (float(v) for v in entries6)
+    return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
 
 
 @dataclass(frozen=True)
@@ -89,6 +105,26 @@ class Arm:
         return cylinder_inertia(self.link_masses_kg[k], self.link_radius_m, length)
 
 
+@dataclass(frozen=True)
+class ChaserBody:
+    """The chaser as a model sees it: the bus (propellant frozen) and its arm."""
+
+    mass_kg: float          # bus, propellant included, arm excluded
+    r_Ccom_C: np.ndarray    # bus CoM relative to C, in C
+    inertia_C: np.ndarray   # 3×3 about the bus CoM, in C
+    arm: Arm
+
+
+@dataclass(frozen=True)
+class TargetBody:
+    """The target as one rigid body (panels at rest) with its grasping frame G."""
+
+    mass_kg: float
+    inertia_T: np.ndarray   # 3×3 about T (its CoM), in T
+    r_G_T: np.ndarray
+    q_T_G: np.ndarray
+
+
 def se3(r, q_parent_child) -> pin.SE3:
     """pinocchio placement of a child frame at r (parent coords) with attitude q."""
     return pin.SE3(quat.dcm(q_parent_child), np.asarray(r, dtype=float))
@@ -98,19 +134,19 @@ def _joint_model(axis: str):
     return {"y": pin.JointModelRY, "z": pin.JointModelRZ}[axis]()
 
 
-def rigid_bus_inertia(chaser: Chaser) -> pin.Inertia:
-    """Bus inertia with the propellant frozen (Table 4 totals), about C's origin."""
+def rigid_bus_inertia(chaser: ChaserBody) -> pin.Inertia:
+    """Bus inertia with the propellant frozen, about C's origin."""
     return pin.Inertia(chaser.mass_kg, np.asarray(chaser.r_Ccom_C, dtype=float),
                        np.asarray(chaser.inertia_C, dtype=float))
 
 
-def target_inertia(target: Target) -> pin.Inertia:
+def target_inertia(target: TargetBody) -> pin.Inertia:
     """Target with rigid panels, about T (its CoM), in T."""
     return pin.Inertia(target.mass_kg, np.zeros(3), target.inertia_T)
 
 
-def build_model(chaser: Chaser, target: Target | None = None, r_T_E=None, q_E_T=None) -> pin.Model:
-    """Free-flyer model: root joint frame = C, then J1..J7; frames A0, E, CS, AS.
+def build_model(chaser: ChaserBody, target: TargetBody | None = None, r_T_E=None, q_E_T=None) -> pin.Model:
+    """Free-flyer model: root joint frame = C, then J1..J7; frames C, A0, E.
 
     With ``target`` (and its pose in E), the target is rigidly attached to body 7
     (the stacked, post-capture model) and frames T and G are added.
@@ -123,8 +159,6 @@ def build_model(chaser: Chaser, target: Target | None = None, r_T_E=None, q_E_T=
     model.addFrame(pin.Frame("C", root, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
     mount = se3(arm.r_A0_C, arm.q_C_A0)
     model.addFrame(pin.Frame("A0", root, 0, mount, pin.FrameType.OP_FRAME))
-    model.addFrame(pin.Frame("CS", root, 0, se3(chaser.r_CS_C, chaser.q_C_CS),
-                             pin.FrameType.OP_FRAME))
     offsets = arm.joint_offsets_m()
     parent = root
     for k in range(7):
@@ -138,8 +172,6 @@ def build_model(chaser: Chaser, target: Target | None = None, r_T_E=None, q_E_T=
         parent = jid
     ee = pin.SE3(np.eye(3), np.array([0.0, 0.0, offsets[7]]))
     model.addFrame(pin.Frame("E", parent, 0, ee, pin.FrameType.OP_FRAME))
-    model.addFrame(pin.Frame("AS", parent, 0, ee * se3(chaser.r_AS_E, chaser.q_E_AS),
-                             pin.FrameType.OP_FRAME))
     if target is not None:
         if r_T_E is None or q_E_T is None:
             raise ValueError("build_model: attaching the target needs r_T_E and q_E_T")
@@ -151,7 +183,7 @@ def build_model(chaser: Chaser, target: Target | None = None, r_T_E=None, q_E_T=
     return model
 
 
-def grasp_pose_in_E(target: Target) -> tuple[np.ndarray, np.ndarray]:
+def grasp_pose_in_E(target: TargetBody) -> tuple[np.ndarray, np.ndarray]:
     """Pose (r_T_E, q_E_T) of the target when E coincides with G (ideal capture)."""
     q_G_T = quat.conj(target.q_T_G)
     r_T_G = -quat.rotate(q_G_T, target.r_G_T)
@@ -209,7 +241,7 @@ def end_effector_O(arm: Arm, r_C_O, q_O_C, q_rad) -> tuple[np.ndarray, np.ndarra
     return np.asarray(r_C_O, float) + quat.rotate(q_O_C, r_E_C), quat.mul(q_O_C, q_C_E)
 
 
-def grasp_point_O(target: Target, r_T_O, q_O_T) -> tuple[np.ndarray, np.ndarray]:
+def grasp_point_O(target: TargetBody, r_T_O, q_O_T) -> tuple[np.ndarray, np.ndarray]:
     """Grasping point pose in O: (r_G_O, q_O_G)."""
     return (np.asarray(r_T_O, float) + quat.rotate(q_O_T, target.r_G_T),
             quat.mul(q_O_T, target.q_T_G))

@@ -10,6 +10,30 @@ Pure Python on purpose: it talks to the FMU only through the harness.
 from __future__ import annotations
 
 
+def applicable_parameters(h, table: dict) -> dict:
+    """The entries of ``table`` the FMU has, by variable name: a vector given as a
+    list goes to the FMU's array or, in FMI 2.0, to its structured names
+    ``name[1]``..; a parameter the FMU lacks is left out (a third-party unit
+    need not have it)."""
+    out = {}
+    for name, value in table.items():
+        try:
+            h._vars(name)
+            out[name] = value
+            continue
+        except KeyError:
+            if not isinstance(value, (list, tuple)):
+                continue
+        elements = {f"{name}[{k + 1}]": v for k, v in enumerate(value)}
+        try:
+            for element in elements:
+                h._vars(element)
+        except KeyError:
+            continue
+        out.update(elements)
+    return out
+
+
 def wheel_momentum_reaction(h, settings: dict) -> list[tuple[bool, str]]:
     """The wheels' momentum changes by minus the torque they put on the bus.
 

@@ -7,9 +7,13 @@ reference is brought back.
 
 FMU-level code only (the Harness speaks contract port names), so it judges a
 third-party law as well as ours. Parameters named in the contract's
-``[behaviour] parameters`` table are applied only where the FMU has them.
+``[behaviour.system]`` (the checks' spacecraft: the nominal model a law is told
+about) and ``[behaviour.parameters]`` tables are applied only where the FMU has
+them.
 """
 from __future__ import annotations
+
+from proxops.units.common.slot_checks import applicable_parameters
 
 COMMANDS = ("F_cmd_C", "tau_cmd_C", "tau_rw_cmd_C", "tau_q_cmd")
 
@@ -27,14 +31,9 @@ def _present(h, values: dict) -> dict:
 
 
 def at_rest_commands_nothing(h, settings: dict) -> list[tuple[bool, str]]:
-    parameters = {}
-    for name, value in settings.get("parameters", {}).items():
-        try:
-            h._vars(name)
-        except KeyError:
-            continue  # a third-party controller without this parameter
-        parameters[name] = value
-    h.start(parameters=parameters, inputs=_present(h, settings.get("truth", {})))
+    h.start(parameters=applicable_parameters(h, {**settings.get("system", {}),
+                                                 **settings.get("parameters", {})}),
+            inputs=_present(h, settings.get("truth", {})))
     tolerance = float(settings.get("tolerance", 1e-9))
     worst = {name: 0.0 for name in COMMANDS}
     for _ in range(int(settings.get("samples", 50))):
@@ -62,24 +61,8 @@ def holds_a_rigid_base(h, settings: dict) -> list[tuple[bool, str]]:
 
     from proxops.units.common import quaternion as quat
 
-    parameters = {}
-    for name, value in settings.get("hold_parameters", {}).items():
-        # vectors may be FMI structured names (kd_pos_A[1]..[3]): set them element-wise
-        items = ([(f"{name}[{k + 1}]", v) for k, v in enumerate(value)]
-                 if isinstance(value, list) else [(name, value)])
-        for element, v in items:
-            try:
-                h._vars(element)
-            except KeyError:
-                if isinstance(value, list):
-                    try:
-                        h._vars(name)
-                    except KeyError:
-                        break
-                    parameters[name] = value
-                    break
-                continue  # a third-party controller without this parameter
-            parameters[element] = v
+    parameters = applicable_parameters(h, {**settings.get("system", {}), **settings.get("parameters", {}),
+                                           **settings.get("hold_parameters", {})})
     truth = dict(settings.get("truth", {}))
     m = float(settings.get("mass_kg", 392.0))
     inertia = np.diag(settings.get("inertia_kgm2", [200.0, 220.0, 160.0]))

@@ -14,10 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from proxops.units.common import quaternion as quat
+from proxops.units.common.arm_model import ChaserBody, TargetBody
 from proxops.units.common.gnc import (BaseReference, Estimates, InvalidEstimate, Phase,
                                       check_inputs)
 from proxops.units.common.nominal import ANG, JNT, LIN, NominalModel
-from proxops.units.common.spacecraft import SCENARIOS, Scenario
 
 from . import law
 from .law import ComputedTorqueLaw, Gains
@@ -28,25 +28,15 @@ __all__ = ["ControllerConfig", "Controller", "Commands", "Estimates", "InvalidEs
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Every tunable of the law (the FMU parameters map onto these)."""
+    """Every tunable of the law (the FMU parameters map onto these): the nominal
+    chaser and target its model is built from, the gains, the wheels' limit."""
 
-    nominal: Scenario
+    chaser: ChaserBody
+    target: TargetBody
     gains_A: Gains
     gains_B: Gains
-    rw_torque_limit_Nm: float = 0.05
+    rw_torque_limit_Nm: float
     thrusters_in_phase_b: bool = False
-
-    @classmethod
-    def preset(cls, name: str, **changes) -> "ControllerConfig":
-        """SC1 / SC2 defaults: nominal spacecraft, Table 6/9 gains, wheel limit."""
-        key = {"sc1": "sc1", "sc1-geo": "sc1", "sc2": "sc2", "sc2-leo": "sc2"}.get(name)
-        if key is None:
-            raise ValueError(f"unknown controller preset {name!r} (use 'sc1' or 'sc2')")
-        base = dict(nominal=SCENARIOS[key], gains_A=law.GAINS[(key, "A")],
-                    gains_B=law.GAINS[(key, "B")],
-                    rw_torque_limit_Nm=0.5 if key == "sc1" else 0.05)
-        base.update(changes)
-        return cls(**base)
 
 
 # reference inputs the combined law reads (the EE references are not used: the
@@ -98,7 +88,7 @@ class Commands:
 class Controller:
     def __init__(self, config: ControllerConfig):
         self.config = config
-        self.model_A = NominalModel(config.nominal.chaser)
+        self.model_A = NominalModel(config.chaser)
         self.law_A = ComputedTorqueLaw(self.model_A)
         self.reset()
 
@@ -159,7 +149,7 @@ class Controller:
         q_E_O = quat.conj(q_E)
         r_T_E = quat.rotate(q_E_O, est.target.r_T_O - r_E)
         q_E_T = quat.mul(q_E_O, est.target.q_O_T)
-        stacked = NominalModel(self.config.nominal.chaser, self.config.nominal.target, r_T_E, q_E_T)
+        stacked = NominalModel(self.config.chaser, self.config.target, r_T_E, q_E_T)
         self.law_B = ComputedTorqueLaw(stacked)
 
     def _post_capture_law(self, est: Estimates, ref: Reference) -> Commands:
@@ -177,7 +167,7 @@ class Controller:
     def _commands(self, gen: np.ndarray, thrusters: bool) -> Commands:
         cfg = self.config
         F_C = gen[LIN].copy()
-        M_C = law.torque_about_com(gen[ANG], F_C, cfg.nominal.chaser.r_Ccom_C)
+        M_C = law.torque_about_com(gen[ANG], F_C, cfg.chaser.r_Ccom_C)
         tau_rw, tau_thr = law.split_base_torque(M_C, cfg.rw_torque_limit_Nm, thrusters)
         return Commands(F_cmd_C=F_C, tau_cmd_C=tau_thr, tau_rw_cmd_C=tau_rw,
                         tau_q_cmd=gen[JNT].copy(), M_cmd_C=M_C)

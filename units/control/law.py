@@ -45,27 +45,6 @@ class Gains:
             object.__setattr__(self, name, value)
 
 
-# Table 6 (phase A) and Table 9 (phase B) of the paper.
-GAINS = {
-    ("sc1", "A"): Gains([0.01, 0.04, 0.01], [0.03, 0.06, 0.04],
-                        [0.27, 0.26, 0.27, 0.27, 0.27, 0.27, 0.26],
-                        [0.31, 0.66, 0.31], [0.75, 1.16, 1.03],
-                        [1.32, 1.32, 1.27, 1.32, 1.31, 1.31, 13.09]),
-    ("sc2", "A"): Gains([0.04, 0.04, 0.04], [0.05, 0.05, 0.05],
-                        [1.94, 1.93, 1.93, 1.94, 2.66, 2.12, 39.0],
-                        [0.33, 0.33, 0.33], [0.24, 0.24, 0.24],
-                        [2.15, 2.20, 2.21, 2.29, 3.32, 2.60, 7.58]),
-    ("sc1", "B"): Gains([0.08, 0.1, 0.08], [0.0, 0.0, 0.0],
-                        [0.27, 0.19, 0.18, 0.21, 0.16, 0.20, 0.20],
-                        [2.22, 2.79, 2.28], [0.0, 0.0, 0.0],
-                        [4.91, 5.30, 5.04, 5.84, 4.53, 5.42, 5.08]),
-    ("sc2", "B"): Gains([0.0, 0.0, 0.0], [0.0, 0.0, 0.0],
-                        [0.46, 0.47, 0.59, 0.68, 1.06, 0.54, 0.91],
-                        [0.02, 0.02, 0.04], [0.0, 0.0, 0.0],
-                        [12.69, 12.80, 16.21, 18.75, 28.60, 14.70, 24.78]),
-}
-
-
 def attitude_virtual_input(x: BaseState, ref: BaseReference, g: Gains) -> np.ndarray:
     """a_ω (rad/s², in C)."""
     q_C_Cd = quat.mul(quat.conj(x.q_O_C), ref.q_O_Cd)
@@ -170,6 +149,6 @@ def split_base_torque(M_C, rw_limit_Nm: float, thrusters_allowed: bool = True):
     return tau_rw, tau_thr
 
 
-__all__ = ["ANG", "JNT", "LIN", "GAINS", "Gains", "BaseState", "BaseReference",
+__all__ = ["ANG", "JNT", "LIN", "Gains", "BaseState", "BaseReference",
            "attitude_virtual_input", "position_virtual_input", "joint_virtual_input",
            "ComputedTorqueLaw", "torque_about_com", "split_base_torque"]

@@ -6,22 +6,40 @@ This is *not* the project's plant (that is the C FMU, run through the master in
 the scenario tests); it is the controller's own model used as a plant, which is
 exactly the condition under which the computed-torque law must be perfect
 (paper §3.3: asymptotic tracking with perfect knowledge of the parameters).
-The target moves kinematically (constant body rate, no contact).
+The target moves kinematically (constant body rate, no contact). The bodies
+and the start come from the caller (:class:`LoopCase`: tests build it from a
+scenario's ``[system]`` table).
 """
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from proxops.units.common import arm_model, quaternion as quat
+from proxops.units.common.arm_model import ChaserBody, TargetBody
 from proxops.units.common.gnc import Estimates
-from proxops.units.common.spacecraft import SC1, Scenario
 from proxops.units.control.controller import Controller, ControllerConfig, Reference
 from proxops.units.guidance.model import Guidance, GuidanceConfig
 
 
+@dataclass(frozen=True)
+class LoopCase:
+    """The loop's plant: chaser and target bodies and the start, in O."""
+
+    chaser: ChaserBody
+    target: TargetBody
+    r_C_O0: np.ndarray
+    q_O_C0: np.ndarray
+    q0_rad: np.ndarray
+    r_T_O0: np.ndarray
+    q_O_T0: np.ndarray
+    w_TO_T0: np.ndarray   # target rate relative to O, in T (constant until capture)
+
+
 class PinocchioPlant:
-    def __init__(self, scenario: Scenario, dt_s: float = 0.01):
+    def __init__(self, scenario: LoopCase, dt_s: float = 0.01):
         self.scenario = scenario
         self.model = arm_model.build_model(scenario.chaser)
         self.model.gravity = pin.Motion.Zero()
@@ -112,7 +130,7 @@ class PinocchioPlant:
                                        pin.LOCAL).angular.copy()
             return (T.translation.copy(), quat.from_dcm(T.rotation), w_T,
                     G.translation.copy(), quat.from_dcm(G.rotation))
-        w = np.asarray(sc.target.w_TO_T0, float)
+        w = np.asarray(sc.w_TO_T0, float)
         q_O_T = quat.propagate(sc.q_O_T0, w, self.t_s)
         r_T = np.asarray(sc.r_T_O0, float)
         r_G, q_G = arm_model.grasp_point_O(sc.target, r_T, q_O_T)
@@ -148,23 +166,17 @@ class PythonLaw:
         return self.controller.step(t_s, dt_s, est, Reference.from_ports(refs))
 
 
-def default_guidance(scenario: Scenario) -> GuidanceConfig:
-    return GuidanceConfig.preset("sc1" if scenario is SC1 else "sc2")
-
-
-def run_loop(law, scenario: Scenario, dt_s: float, t_end_s: float, guidance=None):
+def run_loop(law, scenario: LoopCase, dt_s: float, t_end_s: float, guidance):
     """Closed loop from 0 to t_end; returns the plant, the (guidance, law) pair
     and a log of (t, |r_E - r_G|, |r_E - r_E_ref|, |q - q_ref|) rows.
 
     ``law`` is a :class:`ControllerConfig` or an object with the
     :class:`PythonLaw` interface (e.g. :class:`FmuController`); ``guidance`` a
-    :class:`GuidanceConfig` (default: the scenario's preset) or a
-    :class:`Guidance`. Every step the guidance runs first and the law reads its
+    :class:`GuidanceConfig` or a :class:`Guidance`. Every step the guidance runs first and the law reads its
     references of the same step (the order the scenarios use). The target is
     captured (locked to link 7) when the gripper command closes."""
     plant = PinocchioPlant(scenario)
     ctl = PythonLaw(law) if isinstance(law, ControllerConfig) else law
-    guidance = guidance or default_guidance(scenario)
     gd = Guidance(guidance) if isinstance(guidance, GuidanceConfig) else guidance
     est = plant.estimates()
     refs = gd.initial(0.0, est).as_ports()

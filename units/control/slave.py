@@ -1,51 +1,51 @@
 """FMU slave of the combined computed-torque law (thin: the model is :mod:`.controller`).
 
-Parameter defaults are SC2's (paper Tables 4, 6, 9); :func:`preset_parameters`
-gives the values a scenario sets for SC1 (``nominal_preset = 1`` picks the SC1
-spacecraft as the law's nominal model; gains are parameters of their own).
+Every value comes from the scenario: the nominal chaser, arm and target the law's
+pinocchio model is built from (parameters named as in
+:mod:`proxops.units.common.nominal`, filled from ``[system]``), the wheels'
+torque limit, and the Table 6/9 gains (the law's tuning). The start values
+describe no spacecraft (placeholders, zero gains): a unit left with them warns
+once naming them; a bad value stops set-up with one line naming it.
 The references it tracks come from the guidance slot (units/guidance).
 """
 from __future__ import annotations
 
-
 from proxops.units.common.fmu_slave import Param, UnitError, UnitSlave
-from proxops.units.common.spacecraft import SCENARIOS
+from proxops.units.common.nominal import (arm_parameters, body_parameters, chaser_from_parameters,
+                                          placeholders_left, target_from_parameters)
 
 from .controller import Controller, ControllerConfig, Estimates, InvalidEstimate, Reference
 from .law import Gains
 
 _GAIN_FIELDS = ("kp_att", "kp_pos", "kp_joint", "kd_att", "kd_pos", "kd_joint")
 _GAIN_UNITS = {"kp": "1/s2", "kd": "1/s"}
-_PRESETS = {1: "sc1", 2: "sc2"}
-
-
-def preset_parameters(name: str) -> dict:
-    """FMU parameter values of the SC1 / SC2 preset: {name: float | int | bool | list}."""
-    cfg = ControllerConfig.preset(name)
-    out = {"nominal_preset": 1 if cfg.nominal is SCENARIOS["sc1"] else 2,
-           "rw_torque_limit_Nm": cfg.rw_torque_limit_Nm,
-           "thrusters_in_phase_b": cfg.thrusters_in_phase_b}
-    for phase, gains in (("A", cfg.gains_A), ("B", cfg.gains_B)):
-        for f in _GAIN_FIELDS:
-            out[f"{f}_{phase}"] = getattr(gains, f).tolist()
-    return out
+_GAIN_SIZES = {"att": 3, "pos": 3, "joint": 7}
 
 
 def _parameters() -> list[Param]:
-    d = preset_parameters("sc2")
-    params = [
-        Param("nominal_preset", d["nominal_preset"], type="Integer", min=1, max=2,
-              description="nominal spacecraft model of the law: 1 = SC1 (GEO), 2 = SC2 (LEO)"),
-        Param("rw_torque_limit_Nm", d["rw_torque_limit_Nm"], unit="N.m", min=0.0,
-              description="per-axis torque the wheels take before the thrusters get the rest"),
-        Param("thrusters_in_phase_b", d["thrusters_in_phase_b"], type="Boolean",
+    params = arm_parameters() + body_parameters() + [
+        Param("rw_torque_limit_Nm", 0.0, unit="N.m", min=0.0,
+              description="per-axis torque the wheels take before the thrusters get the rest "
+                          "(system.wheels.torque_max_Nm)"),
+        Param("thrusters_in_phase_b", False, type="Boolean",
               description="allow thruster torque post-capture (paper: wheels only)"),
     ]
     for phase, table in (("A", "Table 6"), ("B", "Table 9")):
         for f in _GAIN_FIELDS:
-            params.append(Param(f"{f}_{phase}", d[f"{f}_{phase}"], unit=_GAIN_UNITS[f[:2]], min=0.0,
+            params.append(Param(f"{f}_{phase}", [0.0] * _GAIN_SIZES[f.split("_")[1]],
+                                unit=_GAIN_UNITS[f[:2]], min=0.0,
                                 description=f"phase {phase} gain {f} ({table})"))
     return params
+
+
+def config_from_parameters(p) -> ControllerConfig:
+    """The law's configuration from its parameter values (an object with one
+    attribute per parameter); a bad value raises ValueError naming it."""
+    gains = {phase: Gains(*(getattr(p, f"{f}_{phase}") for f in _GAIN_FIELDS)) for phase in "AB"}
+    return ControllerConfig(
+        chaser=chaser_from_parameters(p), target=target_from_parameters(p),
+        gains_A=gains["A"], gains_B=gains["B"],
+        rw_torque_limit_Nm=float(p.rw_torque_limit_Nm), thrusters_in_phase_b=bool(p.thrusters_in_phase_b))
 
 
 class ControlSlave(UnitSlave):
@@ -55,17 +55,13 @@ class ControlSlave(UnitSlave):
     can_get_set_state = False
 
     def setup(self, p):
-        preset = _PRESETS.get(p.nominal_preset)
-        if preset is None:
-            raise UnitError(f"parameter nominal_preset = {p.nominal_preset}: use 1 (SC1) or 2 (SC2)")
-        gains = {phase: Gains(*(getattr(p, f"{f}_{phase}") for f in _GAIN_FIELDS)) for phase in "AB"}
         try:
-            config = ControllerConfig(
-                nominal=SCENARIOS[preset], gains_A=gains["A"], gains_B=gains["B"],
-                rw_torque_limit_Nm=p.rw_torque_limit_Nm, thrusters_in_phase_b=p.thrusters_in_phase_b)
-            self.controller = Controller(config)
+            self.controller = Controller(config_from_parameters(p))
         except ValueError as exc:  # the messages name the offending parameter
             raise UnitError(str(exc)) from None
+        unset = placeholders_left(p)
+        if unset:
+            self.warn(unset)
         self._warned_dt = False
 
     def initial(self, t, u):

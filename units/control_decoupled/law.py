@@ -147,7 +147,7 @@ def normalize(q):
 def arm_kinematics(q, r_C_O, q_O_C, lengths, r_A0_C, q_C_A0):
     """End-effector pose in O and the 6×7 Jacobian (in O) of E relative to the bus.
 
-    Same convention as units/common/spacecraft.py: joint frames offset along the
+    Same convention as units/common/arm_model.py: joint frames offset along the
     previous frame's z by [0, li, 0, l1, l2, 0, lf], E at +lo beyond joint 7.
     """
     li, l1, l2, lf, lo = (lengths[i] for i in range(5))

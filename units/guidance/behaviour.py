@@ -3,7 +3,9 @@
 FMU-level code only (the Harness speaks contract port names), so they judge a
 third-party guidance as well as ours. Parameters named in the settings are
 applied only where the FMU has them (a foreign guidance may time its manoeuvre
-otherwise; the contract's timeline parameters are the slot's own).
+otherwise; the contract's timeline parameters are the slot's own). The
+contract's ``[behaviour.system]`` table is the spacecraft of both checks (the
+nominal arm a guidance is told about), applied the same way.
 
 * :func:`holds_the_rest_pose`: at a consistent rest state with the manoeuvre
   not started, the references are the state itself, at rest: bus pose = its
@@ -18,16 +20,7 @@ from __future__ import annotations
 
 import math
 
-
-def _applicable(h, table: dict) -> dict:
-    out = {}
-    for name, value in table.items():
-        try:
-            h._vars(name)
-        except KeyError:
-            continue  # a third-party guidance without this parameter
-        out[name] = value
-    return out
+from proxops.units.common.slot_checks import applicable_parameters as _applicable
 
 
 def _qangle_deg(a, b) -> float:
@@ -43,7 +36,8 @@ _AT_REST = ("v_C_O_ref", "a_C_O_ref", "w_CO_C_ref", "dw_CO_C_ref", "v_E_O_ref", 
 
 def holds_the_rest_pose(h, settings: dict) -> list[tuple[bool, str]]:
     truth = dict(settings.get("truth", {}))
-    h.start(parameters=_applicable(h, settings.get("parameters", {})), inputs=truth)
+    h.start(parameters=_applicable(h, {**settings.get("system", {}), **settings.get("parameters", {})}),
+            inputs=truth)
     tol = float(settings.get("tolerance", 1e-9))
     r_C = truth.get("r_C_O_est", [0.0, 0.0, 0.0])
     q_C = truth.get("q_O_C_est", [1.0, 0.0, 0.0, 0.0])
@@ -72,7 +66,7 @@ def reaches_the_grasp_point(h, settings: dict) -> list[tuple[bool, str]]:
     truth = dict(settings.get("truth", {}))
     timeline = {"t_start_s": 0.0, "t_point_s": 2.0, "t_grasp_s": 3.0, "capture_duration_s": 0.5}
     timeline.update(settings.get("reach_parameters", {}))
-    h.start(parameters=_applicable(h, timeline), inputs=truth)
+    h.start(parameters=_applicable(h, {**settings.get("system", {}), **timeline}), inputs=truth)
     t_grasp = float(timeline["t_grasp_s"])
     t_b = t_grasp + float(timeline["capture_duration_s"])
     dt = h.step_size

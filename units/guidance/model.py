@@ -23,9 +23,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from proxops.units.common.arm_model import Arm
 from proxops.units.common.gnc import BaseReference, BaseState, Estimates, Phase
-from proxops.units.common.nominal import NominalModel
-from proxops.units.common.spacecraft import SCENARIOS, Scenario
+from proxops.units.common.nominal import NominalModel, kinematic_chaser
 
 from .phases import PhaseSchedule
 from .planner import Clik, EndEffectorGuidance, JointLimits, Timeline
@@ -41,9 +41,10 @@ Q_MAX_RAD = np.array([170, 120, 170, 165, 170, -5, 170], dtype=float) * DEG
 
 @dataclass(frozen=True)
 class GuidanceConfig:
-    """Every tunable of the guidance (the FMU parameters map onto these)."""
+    """Every tunable of the guidance (the FMU parameters map onto these): the
+    nominal arm (its kinematics only) and the timeline and CLIK settings."""
 
-    nominal: Scenario
+    arm: Arm
     t_start_s: float = 0.0
     t_point_s: float = 12.0
     t_grasp_s: float = 20.0
@@ -58,18 +59,6 @@ class GuidanceConfig:
     q_min_rad: np.ndarray = field(default_factory=lambda: Q_MIN_RAD.copy())
     q_max_rad: np.ndarray = field(default_factory=lambda: Q_MAX_RAD.copy())
     phase_b_blend_s: float = 2.0
-
-    @classmethod
-    def preset(cls, name: str, **changes) -> "GuidanceConfig":
-        """SC1 / SC2 defaults: nominal spacecraft and timings (§2, Fig. 12)."""
-        key = {"sc1": "sc1", "sc1-geo": "sc1", "sc2": "sc2", "sc2-leo": "sc2"}.get(name)
-        if key is None:
-            raise ValueError(f"unknown guidance preset {name!r} (use 'sc1' or 'sc2')")
-        timings = ({"t_point_s": 50.0, "t_grasp_s": 75.0} if key == "sc1"
-                   else {"t_point_s": 12.0, "t_grasp_s": 20.0})
-        base = dict(nominal=SCENARIOS[key], **timings)
-        base.update(changes)
-        return cls(**base)
 
 
 @dataclass(frozen=True)
@@ -99,7 +88,7 @@ class References:
 class Guidance:
     def __init__(self, config: GuidanceConfig):
         self.config = config
-        self.model = NominalModel(config.nominal.chaser)
+        self.model = NominalModel(kinematic_chaser(config.arm))
         self.schedule = PhaseSchedule(config.t_grasp_s, config.capture_duration_s)
         self.planner = EndEffectorGuidance(
             Timeline(config.t_start_s, config.t_point_s, config.t_grasp_s), config.d_pregrasp_m)

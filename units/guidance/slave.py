@@ -1,46 +1,41 @@
 """FMU slave of the guidance (thin: the model is :mod:`.model`).
 
-Parameter defaults are SC2's (paper §2.4, Fig. 12); :func:`preset_parameters`
-gives the values a scenario sets for SC1 (``nominal_preset = 1`` picks the SC1
-spacecraft as the guidance's nominal arm model).
+The nominal arm kinematics (``arm_lengths_m``, ``r_A0_C``, ``q_C_A0``, as
+:mod:`proxops.units.common.nominal` declares them) come from the scenario's
+``[system.arm]``; their start values are placeholders (a unit left with them
+warns once naming them), a bad value stops set-up with one line naming it. The timeline and CLIK settings default to the
+values below (the timeline is the slot contract's, set by every scenario).
 """
 from __future__ import annotations
 
+import dataclasses
+
 from proxops.units.common.fmu_slave import Param, UnitError, UnitSlave
 from proxops.units.common.gnc import Estimates, InvalidEstimate
-from proxops.units.common.spacecraft import SCENARIOS
+from proxops.units.common.nominal import arm_from_parameters, arm_parameters, placeholders_left
 
 from .model import Guidance, GuidanceConfig
 
-_PRESETS = {1: "sc1", 2: "sc2"}
+# every GuidanceConfig field but the arm is a parameter of the same name
+_SETTINGS = tuple(f.name for f in dataclasses.fields(GuidanceConfig) if f.name != "arm")
 
 
-def preset_parameters(name: str) -> dict:
-    """FMU parameter values of the SC1 / SC2 preset: {name: float | int | bool | list}."""
-    cfg = GuidanceConfig.preset(name)
-    return {"nominal_preset": 1 if cfg.nominal is SCENARIOS["sc1"] else 2,
-            "t_start_s": cfg.t_start_s, "t_point_s": cfg.t_point_s, "t_grasp_s": cfg.t_grasp_s,
-            "capture_duration_s": cfg.capture_duration_s, "phase_b_duration_s": 60.0,
-            "d_pregrasp_m": cfg.d_pregrasp_m, "clik_gain_1_s": cfg.clik_gain_1_s,
-            "clik_null_gain": cfg.clik_null_gain, "clik_substeps": cfg.clik_substeps,
-            "clik_sigma_min": cfg.clik_sigma_min, "clik_damping_max": cfg.clik_damping_max,
-            "qd_ref_max_rad_s": cfg.qd_ref_max_rad_s,
-            "q_min_rad": cfg.q_min_rad.tolist(), "q_max_rad": cfg.q_max_rad.tolist(),
-            "phase_b_blend_s": cfg.phase_b_blend_s}
+def _defaults() -> dict:
+    d = {f.name: (f.default if f.default is not dataclasses.MISSING else f.default_factory())
+         for f in dataclasses.fields(GuidanceConfig) if f.name != "arm"}
+    return {k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in d.items()}
 
 
 def _parameters() -> list[Param]:
-    d = preset_parameters("sc2")
-    return [
-        Param("nominal_preset", d["nominal_preset"], type="Integer", min=1, max=2,
-              description="nominal spacecraft (arm kinematics) of the guidance: 1 = SC1 (GEO), 2 = SC2 (LEO)"),
+    d = _defaults()
+    return arm_parameters() + [
         Param("t_start_s", d["t_start_s"], unit="s", description="the arm starts moving"),
         Param("t_point_s", d["t_point_s"], unit="s",
               description="end-effector at the pre-grasp pose; from here the arm camera points at G"),
         Param("t_grasp_s", d["t_grasp_s"], unit="s", description="end-effector on the grasping point; gripper closes"),
         Param("capture_duration_s", d["capture_duration_s"], unit="s", min=0.0,
               description="capture phase (gripper closed, still tracking G) before phase B"),
-        Param("phase_b_duration_s", d["phase_b_duration_s"], unit="s", min=0.0,
+        Param("phase_b_duration_s", 60.0, unit="s", min=0.0,
               description="length of the post-capture stabilisation window (metrics); the references keep holding after it"),
         Param("d_pregrasp_m", d["d_pregrasp_m"], unit="m", min=0.0,
               description="pre-grasp stand-off of E from G along z_G"),
@@ -63,6 +58,12 @@ def _parameters() -> list[Param]:
     ]
 
 
+def config_from_parameters(p) -> GuidanceConfig:
+    """The guidance's configuration from its parameter values (an object with
+    one attribute per parameter); a bad value raises ValueError naming it."""
+    return GuidanceConfig(arm=arm_from_parameters(p), **{name: getattr(p, name) for name in _SETTINGS})
+
+
 class GuidanceSlave(UnitSlave):
     slot = "guidance"
     parameters = _parameters()
@@ -70,21 +71,13 @@ class GuidanceSlave(UnitSlave):
     can_get_set_state = False
 
     def setup(self, p):
-        preset = _PRESETS.get(p.nominal_preset)
-        if preset is None:
-            raise UnitError(f"parameter nominal_preset = {p.nominal_preset}: use 1 (SC1) or 2 (SC2)")
         try:
-            config = GuidanceConfig(
-                nominal=SCENARIOS[preset],
-                t_start_s=p.t_start_s, t_point_s=p.t_point_s, t_grasp_s=p.t_grasp_s,
-                capture_duration_s=p.capture_duration_s, d_pregrasp_m=p.d_pregrasp_m,
-                clik_gain_1_s=p.clik_gain_1_s, clik_null_gain=p.clik_null_gain,
-                clik_substeps=p.clik_substeps, clik_sigma_min=p.clik_sigma_min,
-                clik_damping_max=p.clik_damping_max, qd_ref_max_rad_s=p.qd_ref_max_rad_s,
-                q_min_rad=p.q_min_rad, q_max_rad=p.q_max_rad, phase_b_blend_s=p.phase_b_blend_s)
-            self.guidance = Guidance(config)
+            self.guidance = Guidance(config_from_parameters(p))
         except ValueError as exc:  # the messages name the offending parameter
             raise UnitError(str(exc)) from None
+        unset = placeholders_left(p)
+        if unset:
+            self.warn(unset)
 
     def initial(self, t, u):
         # During initialisation a master may set the inputs in several rounds,

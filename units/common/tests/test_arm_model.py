@@ -1,15 +1,19 @@
-"""Arm model: plain forward kinematics agrees with pinocchio, presets are consistent."""
+"""Arm model: plain forward kinematics agrees with pinocchio; the scenarios'
+[system] data are consistent (start short of G, derived inertias and masses)."""
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from proxops.units.common import arm_model as am
 from proxops.units.common import quaternion as quat
-from proxops.units.common import spacecraft as sc
+from proxops.units.common.tests.scenario_data import loop_case, system
+
+NAMES = ("sc1", "sc2")
 
 
-@pytest.mark.parametrize("scenario", [sc.SC1, sc.SC2], ids=lambda s: s.name)
-def test_fk_matches_pinocchio(scenario):
+@pytest.mark.parametrize("name", NAMES)
+def test_fk_matches_pinocchio(name):
+    scenario = loop_case(name)
     rng = np.random.default_rng(7)
     model = am.build_model(scenario.chaser)
     data = model.createData()
@@ -25,7 +29,7 @@ def test_fk_matches_pinocchio(scenario):
 
 
 def test_stretched_arm_reaches_along_x_C():
-    arm = sc.SC2.chaser.arm
+    arm = loop_case("sc2").chaser.arm
     r_E_C, q_C_E = am.end_effector_C(arm, np.zeros(7))
     np.testing.assert_allclose(r_E_C, arm.r_A0_C + [arm.reach_m, 0, 0], atol=1e-12)
     assert arm.reach_m == pytest.approx(2.16)  # li + l1 + l2 + lf + lo of Table 4
@@ -33,7 +37,7 @@ def test_stretched_arm_reaches_along_x_C():
 
 
 def test_masses_and_stacked_model():
-    s = sc.SC2
+    s = loop_case("sc2")
     free = am.build_model(s.chaser)
     assert pin.computeTotalMass(free) == pytest.approx(372.0 + sum(s.chaser.arm.link_masses_kg))
     r_T_E, q_E_T = am.grasp_pose_in_E(s.target)
@@ -47,20 +51,37 @@ def test_masses_and_stacked_model():
     np.testing.assert_allclose(G.rotation, E.rotation, atol=1e-12)
 
 
-@pytest.mark.parametrize("scenario", [sc.SC1, sc.SC2], ids=lambda s: s.name)
-def test_initial_configuration_short_of_grasp_point(scenario):
+@pytest.mark.parametrize("name", NAMES)
+def test_initial_configuration_short_of_grasp_point(name):
+    scenario = loop_case(name)
     r_E_O, q_O_E = am.end_effector_O(scenario.chaser.arm, scenario.r_C_O0, scenario.q_O_C0,
                                      scenario.q0_rad)
     r_G_O, q_O_G = am.grasp_point_O(scenario.target, scenario.r_T_O0, scenario.q_O_T0)
-    expected = {"sc1-geo": 0.54, "sc2-leo": 0.3}[scenario.name]  # paper §2.3, §2.4
+    expected = {"sc1": 0.54, "sc2": 0.3}[name]  # paper §2.3, §2.4
     assert np.linalg.norm(r_G_O - r_E_O) == pytest.approx(expected, abs=1e-3)
     assert quat.angle_between(q_O_E, q_O_G) < 1e-3
 
 
-def test_target_inertia_includes_panels():
-    t = sc.SC2.target
-    assert t.bus_mass_kg == pytest.approx(150.0 - 2 * 7.56)
-    # panels centred 1.5 m out along y_T add ~2 m d^2 about x_T and z_T, nothing about y
-    extra = t.inertia_T - t.bus_inertia_T
-    assert extra[0, 0] == pytest.approx(2 * 7.56 * (1.5**2 + (1 + 1e-4) / 12), rel=1e-9)
-    assert extra[1, 1] == pytest.approx(2 * 7.56 * (1 + 1e-4) / 12, rel=1e-9)
+def _box(mass_kg, dims_m):
+    a, b, c = dims_m
+    return mass_kg / 12.0 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b])
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_derived_values_follow_from_the_data_they_are_derived_from(name):
+    """References carry no arithmetic, so [system] writes some values out: the
+    target's bus inertia (a homogeneous box), its inertia with the panels at
+    rest (each panel's box and its parallel-axis term), the chaser mass with
+    the arm, and the orbit radius."""
+    s = system(name)
+    t, c = s["target"], s["chaser"]
+    bus = _box(t["m_kg"] - 2 * t["m_panel_kg"], t["bus_dim_m"])
+    np.testing.assert_allclose(am.inertia_matrix(t["I_Tbus_T"]), bus, rtol=1e-12)
+    total = bus.copy()
+    y = 0.5 * t["bus_dim_m"][1] + t["l_beam_m"] + 0.5 * t["panel_dim_m"][1]
+    for side in (+1.0, -1.0):
+        r = np.array([0.0, side * y, 0.0])
+        total += _box(t["m_panel_kg"], t["panel_dim_m"]) + t["m_panel_kg"] * (r @ r * np.eye(3) - np.outer(r, r))
+    np.testing.assert_allclose(np.reshape(t["I_T"], (3, 3)), total, rtol=1e-12)
+    assert c["m_with_arm_kg"] == pytest.approx(c["m_kg"] + sum(s["arm"]["m_link_kg"]), rel=1e-15)
+    assert s["orbit"]["radius_m"] == pytest.approx(6378137.0 + s["orbit"]["alt_m"], rel=1e-15)

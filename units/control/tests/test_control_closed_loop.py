@@ -4,17 +4,25 @@
 import numpy as np
 import pytest
 
-from proxops.units.common.spacecraft import SC1, SC2
-from proxops.units.control.controller import ControllerConfig
+from proxops.units.common.tests.scenario_data import controller_config, guidance_config, loop_case
 from proxops.units.control.rigid_loop import run_loop
-from proxops.units.guidance.model import GuidanceConfig
+
+# the scenarios' nominal bodies, starts, guidance and gains; SC2 with Table 9's
+# phase-B rate gains (its scenario lowers kd_joint_B for the real encoders and
+# drives, which this rigid loop on true states does not have)
+SC1, SC2 = loop_case("sc1"), loop_case("sc2")
+KD_JOINT_B_TABLE_9 = [12.69, 12.80, 16.21, 18.75, 28.60, 14.70, 24.78]
+
+
+def _sc2_law():
+    return controller_config("sc2", kd_joint_B=KD_JOINT_B_TABLE_9)
 
 
 @pytest.mark.slow  # an 80 s closed loop: ~18 s
 def test_sc2_captures_the_tumbling_target_and_stiffens_the_arm():
-    cfg = GuidanceConfig.preset("sc2")
+    cfg = guidance_config("sc2")
     t_b = cfg.t_grasp_s + cfg.capture_duration_s
-    plant, (gd, ctl), log = run_loop(ControllerConfig.preset("sc2"), SC2, dt_s=0.02,
+    plant, (gd, ctl), log = run_loop(_sc2_law(), SC2, dt_s=0.02,
                                      t_end_s=t_b + 60.0, guidance=cfg)
     t, grasp_err, ref_err, joint_err = log.T
     at_grasp = np.searchsorted(t, cfg.t_grasp_s - 1e-9)
@@ -35,7 +43,8 @@ def test_sc2_captures_the_tumbling_target_and_stiffens_the_arm():
 
 @pytest.mark.slow  # SC1 is also run through the master (test_control_scenario.py)
 def test_sc1_phase_a_grasps_within_one_centimetre():
-    plant, ctl, log = run_loop(ControllerConfig.preset("sc1"), SC1, dt_s=0.05, t_end_s=75.0)
+    plant, ctl, log = run_loop(controller_config("sc1"), SC1, dt_s=0.05, t_end_s=75.0,
+                               guidance=guidance_config("sc1"))
     assert log[0, 1] == pytest.approx(0.54, abs=0.01)          # §2.3: 0.54 m to go
     assert log[-1, 1] < 0.01
 
@@ -43,9 +52,9 @@ def test_sc1_phase_a_grasps_within_one_centimetre():
 @pytest.mark.slow
 def test_sc2_phase_b_step_hand_over_still_settles():
     """phase_b_blend_s = 0 is the paper's step: hold the joints at once."""
-    cfg = GuidanceConfig.preset("sc2", phase_b_blend_s=0.0)
+    cfg = guidance_config("sc2", phase_b_blend_s=0.0)
     t_b = cfg.t_grasp_s + cfg.capture_duration_s
-    plant, _, log = run_loop(ControllerConfig.preset("sc2"), SC2, dt_s=0.02, t_end_s=t_b + 60.0,
+    plant, _, log = run_loop(_sc2_law(), SC2, dt_s=0.02, t_end_s=t_b + 60.0,
                              guidance=cfg)
     t, _, _, joint_err = log.T
     assert joint_err[t > t_b].max() > 1e-3   # the step hand-over jolts the arm ...

@@ -12,8 +12,11 @@ import pinocchio as pin
 import pytest
 
 from proxops.units.common import arm_model, quaternion as quat
-from proxops.units.common.spacecraft import SC1, SC2
 from proxops.units.common.nominal import ANG, JNT, LIN, NominalModel
+from proxops.units.common.tests.scenario_data import loop_case
+
+# the nominal bodies and starts of scenarios/sc1_geo.toml and sc2_leo.toml
+SC1, SC2 = loop_case("sc1"), loop_case("sc2")
 
 
 def _bodies_O(chaser, r_C_O, q_O_C, q_rad):

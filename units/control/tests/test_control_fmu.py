@@ -7,11 +7,14 @@ from fmpy.fmi1 import FMICallException
 from proxops.units.build import build_unit
 from proxops.units.common import arm_model
 from proxops.units.common.gnc import Estimates
-from proxops.units.common.spacecraft import SC2
 from proxops.units.common.tests.fmu_helpers import Driven
+from proxops.units.common.tests.scenario_data import (controller_config, guidance_config,
+                                                      instance_values, loop_case)
 from proxops.units.common.tests.twin_checks import check_fmu_fits_slot
-from proxops.units.control.controller import Controller, ControllerConfig, Reference
-from proxops.units.guidance.model import Guidance, GuidanceConfig
+from proxops.units.control.controller import Controller, Reference
+from proxops.units.guidance.model import Guidance
+
+SC2 = loop_case("sc2")   # scenarios/sc2_leo.toml
 
 COMMANDS = (("F_cmd_C", 3), ("tau_cmd_C", 3), ("tau_rw_cmd_C", 3), ("tau_q_cmd", 7), ("M_cmd_C", 3))
 
@@ -21,9 +24,17 @@ def fmu():
     return build_unit("control")
 
 
+def _driven(fmu, scenario="sc2"):
+    """The FMU with the values the scenario gives its control instance."""
+    d = Driven(fmu)
+    for name, value in instance_values(scenario, "control").items():
+        d.set(name, value)
+    return d
+
+
 @pytest.fixture
 def unit(fmu):
-    d = Driven(fmu)
+    d = _driven(fmu)
     yield d
     d.close()
 
@@ -50,7 +61,7 @@ def test_fits_the_control_slot_and_validates(fmu):
 
 def test_on_the_rest_references_nothing_is_commanded(unit):
     inputs = _estimates()
-    refs = Guidance(GuidanceConfig.preset("sc2", t_start_s=10.0)).initial(
+    refs = Guidance(guidance_config("sc2", t_start_s=10.0)).initial(
         0.0, Estimates.from_ports(inputs)).as_ports()
     unit.initialise(**inputs)
     _set_refs(unit, refs)
@@ -63,20 +74,16 @@ def test_on_the_rest_references_nothing_is_commanded(unit):
 
 @pytest.mark.parametrize("preset,dt", [("sc2", 0.02), ("sc1", 0.05)])
 def test_fmu_commands_are_the_python_laws_for_the_guidance_references(fmu, preset, dt):
-    from proxops.units.common.spacecraft import SCENARIOS
-    from proxops.units.control.slave import preset_parameters
-    sc = SCENARIOS[preset]
-    unit = Driven(fmu)
+    sc = loop_case(preset)
+    unit = _driven(fmu, preset)
     try:
-        for name, value in preset_parameters(preset).items():
-            unit.set(name, value)
-        inputs = _estimates(sc, w_TO_T=sc.target.w_TO_T0.tolist())
+        inputs = _estimates(sc, w_TO_T=sc.w_TO_T0.tolist())
         est = Estimates.from_ports(inputs)
-        gd = Guidance(GuidanceConfig.preset(preset))
+        gd = Guidance(guidance_config(preset))
         refs = gd.initial(0.0, est).as_ports()
         unit.initialise(**inputs)
         _set_refs(unit, refs)
-        ctl = Controller(ControllerConfig.preset(preset))
+        ctl = Controller(controller_config(preset))
         ctl.initial(0.0, est, Reference.from_ports(refs))
         for k in range(5):
             refs = gd.step(dt * k, dt, est).as_ports()
@@ -92,8 +99,8 @@ def test_fmu_commands_are_the_python_laws_for_the_guidance_references(fmu, prese
 
 
 def test_post_capture_phase_commands_no_force(unit):
-    inputs = _estimates(w_TO_T=SC2.target.w_TO_T0.tolist())
-    gd = Guidance(GuidanceConfig.preset("sc2"))
+    inputs = _estimates(w_TO_T=SC2.w_TO_T0.tolist())
+    gd = Guidance(guidance_config("sc2"))
     refs = gd.initial(0.0, Estimates.from_ports(inputs)).as_ports()
     refs["r_C_O_ref"] = refs["r_C_O_ref"] + [0.01, 0.0, 0.0]   # the bus 1 cm off its reference
     unit.initialise(**inputs)
@@ -105,16 +112,36 @@ def test_post_capture_phase_commands_no_force(unit):
     assert unit.get("F_cmd_C", 3) == [0.0, 0.0, 0.0] and unit.get("tau_cmd_C", 3) == [0.0] * 3
 
 
-def test_bad_parameters_are_reported_by_name(unit):
-    unit.set("nominal_preset", 3)
+@pytest.mark.parametrize("name,value", [("m_C_kg", 0.0), ("I_C_C", [200.0, 200.0, -140.0, 0.0, 0.0, 0.0]),
+                                        ("q_C_A0", [0.0] * 4), ("arm_lengths_m", [0.2, 0.0, 0.8, 0.2, 0.2]),
+                                        ("m_T_kg", 0.0), ("q_T_G", [2.0, 0.0, 0.0, 0.0])])
+def test_a_missing_or_bad_spacecraft_parameter_is_one_line_naming_it(unit, name, value):
+    unit.set(name, value)
     unit.initialise(**_estimates())
-    assert any(status == 3 and "nominal_preset" in msg for status, msg in unit.messages)
+    errors = [msg for status, msg in unit.messages if status == 3]
+    assert len(errors) == 1 and f"parameter {name}" in errors[0] and "Traceback" not in errors[0]
+
+
+def test_placeholder_start_values_run_and_warn_once_naming_them(fmu):
+    bare = Driven(fmu)   # the start values: placeholders, no spacecraft
+    try:
+        bare.initialise(**_estimates())
+        assert not any(status >= 3 for status, _ in bare.messages)
+        warnings = [msg for status, msg in bare.messages if status == 1]
+        assert len(warnings) == 1 and "m_C_kg" in warnings[0] and "I_T" in warnings[0]
+    finally:
+        bare.close()
+
+
+def test_scenario_values_leave_no_placeholder(unit):
+    unit.initialise(**_estimates())
+    assert not any(status >= 1 for status, _ in unit.messages)
 
 
 def test_non_finite_estimate_is_an_error_naming_the_input(unit):
     inputs = _estimates()
     unit.initialise(**inputs)
-    _set_refs(unit, Guidance(GuidanceConfig.preset("sc2")).initial(
+    _set_refs(unit, Guidance(guidance_config("sc2")).initial(
         0.0, Estimates.from_ports(inputs)).as_ports())
     unit.set("qd_est", [float("nan")] + [0.0] * 6)
     with pytest.raises(FMICallException):  # Discard, not Fatal: the instance survives
@@ -125,7 +152,7 @@ def test_non_finite_estimate_is_an_error_naming_the_input(unit):
 def test_unknown_phase_is_an_error_naming_the_input(unit):
     inputs = _estimates()
     unit.initialise(**inputs)
-    _set_refs(unit, Guidance(GuidanceConfig.preset("sc2")).initial(
+    _set_refs(unit, Guidance(guidance_config("sc2")).initial(
         0.0, Estimates.from_ports(inputs)).as_ports())
     unit.set("phase", 7)
     with pytest.raises(FMICallException):

@@ -3,13 +3,14 @@ import pinocchio as pin
 import pytest
 
 from proxops.units.common import arm_model, quaternion as quat
-from proxops.units.common.spacecraft import SC2
-from proxops.units.control import law
 from proxops.units.common.gnc import BaseReference, BaseState
-from proxops.units.control.law import ComputedTorqueLaw
 from proxops.units.common.nominal import ANG, JNT, LIN, NominalModel
+from proxops.units.common.tests.scenario_data import controller_config, loop_case
+from proxops.units.control import law
+from proxops.units.control.law import ComputedTorqueLaw
 
-G_A = law.GAINS[("sc2", "A")]
+SC2 = loop_case("sc2")                  # the nominal bodies and start of scenarios/sc2_leo.toml
+G_A = controller_config("sc2").gains_A  # its Table 6 gains
 
 
 def _random_base(rng) -> BaseState:

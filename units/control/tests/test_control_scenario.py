@@ -33,18 +33,18 @@ def _toml_table(values: dict) -> str:
     return "{ " + ", ".join(f'"{k}" = {value(v)}' for k, v in values.items()) + " }"
 
 
+# the scenarios' environment switches: this test keeps the plant's defaults
+_ENVIRONMENT = ("slosh_enabled", "flex_enabled", "gravity", "gravity_gradient", "j2", "third_body",
+                "epoch_jd", "srp", "drag")
+
+
 def _scenario(controller: str, preset: str = "sc2", stop_time_s: float = T_B + 60.0) -> str:
-    """SC2 uses every unit's defaults; SC1 sets the plant's, guidance's and law's presets."""
-    parameters = {}
-    if preset == "sc1":
-        from proxops.units.common.spacecraft import SC1
-        from proxops.units.control.slave import preset_parameters as control_preset
-        from proxops.units.guidance.slave import preset_parameters as guidance_preset
-        from proxops.units.plant.variables import preset_parameters as plant_preset
-        if controller == "control_decoupled":
-            from proxops.units.control_decoupled.presets import preset_parameters as control_preset
-        parameters = {"plant": plant_preset(SC1), "gd": guidance_preset("sc1"),
-                      "ctl": control_preset("sc1")}
+    """The spacecraft, guidance and law values of the scenario file of ``preset``."""
+    from proxops.units.common.tests.scenario_data import decoupled_parameters, instance_values
+    plant = {k: v for k, v in instance_values(preset, "plant").items() if k not in _ENVIRONMENT}
+    ctl = (decoupled_parameters(preset) if controller == "control_decoupled"
+           else instance_values(preset, "control"))
+    parameters = {"plant": plant, "gd": instance_values(preset, "guidance"), "ctl": ctl}
     conns = [f"plant.{n} -> nav.{n}" for n in TRUTH]
     conns += [f"nav.{n}_est -> gd.{n}_est" for n in TRUTH]
     conns += [f"nav.{n}_est -> ctl.{n}_est" for n in TRUTH]

@@ -9,9 +9,16 @@ from fmpy.validation import validate_fmu
 
 from proxops.units.build import build_unit
 from proxops.units.common.contract import find_contract
-from proxops.units.common.spacecraft import SC2
+from proxops.units.common.tests.scenario_data import decoupled_parameters, guidance_config, loop_case
 from proxops.units.control.rigid_loop import FmuController, PinocchioPlant, run_loop
-from proxops.units.guidance.model import Guidance, GuidanceConfig
+from proxops.units.guidance.model import Guidance
+
+SC2 = loop_case("sc2")   # scenarios/sc2_leo.toml
+
+
+def _controller(fmu):
+    """The FMU with SC2's values (the scenario's, its joint inertias computed)."""
+    return FmuController(fmu, parameters=decoupled_parameters("sc2"))
 
 
 @pytest.fixture(scope="module")
@@ -50,9 +57,9 @@ def test_lacks_exactly_the_optional_inputs_it_does_not_read(fmu):
 
 @pytest.mark.slow  # two closed-loop captures: ~20 s
 def test_closed_loop_captures_and_stiffens_with_looser_bounds(fmu):
-    ctl = FmuController(fmu)
+    ctl = _controller(fmu)
     try:
-        plant, _, log = run_loop(ctl, SC2, dt_s=0.02, t_end_s=20.5 + 60.0)
+        plant, _, log = run_loop(ctl, SC2, dt_s=0.02, t_end_s=20.5 + 60.0, guidance=guidance_config("sc2"))
     finally:
         ctl.close()
     t, grasp_err, ref_err, joint_err = log.T
@@ -67,11 +74,11 @@ def test_closed_loop_captures_and_stiffens_with_looser_bounds(fmu):
 
 
 def test_the_phase_input_switches_to_the_post_capture_law(fmu):
-    ctl = FmuController(fmu)
+    ctl = _controller(fmu)
     try:
         plant = PinocchioPlant(SC2)
         est = plant.estimates()
-        refs = Guidance(GuidanceConfig.preset("sc2")).initial(0.0, est).as_ports()
+        refs = Guidance(guidance_config("sc2")).initial(0.0, est).as_ports()
         refs["r_C_O_ref"] = refs["r_C_O_ref"] + [0.01, 0.0, 0.0]    # the bus 1 cm off
         refs["q_ref"] = refs["q_ref"] + 0.01                        # the joints 0.01 rad off
         ctl.initial(0.0, est, refs)
@@ -149,15 +156,3 @@ def test_fmu_state_round_trip_reproduces_the_outputs(fmu):
     assert slave.getFloat64([vr["tau_q_cmd"]], 7) == first
     assert max(abs(x) for x in first) > 0.0
     slave.freeInstance()
-
-
-def test_sc2_defaults_are_the_computed_sc2_preset():
-    from proxops.units.control_decoupled import law
-    from proxops.units.control_decoupled.presets import preset_parameters
-    defaults = {row[0]: row[3] for row in law.PARAMETERS}
-    for name, value in preset_parameters("sc2").items():
-        np.testing.assert_allclose(np.atleast_1d(defaults[name]), np.atleast_1d(value),
-                                   rtol=2e-3, atol=1e-4, err_msg=name)
-    sc1 = preset_parameters("sc1")
-    assert sc1["m_C_kg"] == 1900.0 and sc1["rw_torque_limit_Nm"] == 0.5
-    assert set(sc1) <= set(defaults)   # every preset value is a parameter of the FMU

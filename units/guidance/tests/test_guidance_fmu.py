@@ -9,11 +9,12 @@ from proxops.units.build import build_unit
 from proxops.units.common import arm_model
 from proxops.units.common.contract import find_contract
 from proxops.units.common.gnc import Estimates
-from proxops.units.common.spacecraft import SCENARIOS, SC2
 from proxops.units.common.tests.fmu_helpers import Driven
+from proxops.units.common.tests.scenario_data import guidance_config, instance_values, loop_case
 from proxops.units.common.tests.twin_checks import check_fmu_fits_slot
-from proxops.units.guidance.model import Guidance, GuidanceConfig
-from proxops.units.guidance.slave import preset_parameters
+from proxops.units.guidance.model import Guidance
+
+SC2 = loop_case("sc2")   # scenarios/sc2_leo.toml
 
 OUTPUTS = [(p.name, p.size) for p in find_contract("guidance").outputs]
 
@@ -23,9 +24,17 @@ def fmu():
     return build_unit("guidance")
 
 
+def _driven(fmu, scenario="sc2"):
+    """The FMU with the values the scenario gives its guidance instance."""
+    d = Driven(fmu)
+    for name, value in instance_values(scenario, "guidance").items():
+        d.set(name, value)
+    return d
+
+
 @pytest.fixture
 def unit(fmu):
-    d = Driven(fmu)
+    d = _driven(fmu)
     yield d
     d.close()
 
@@ -52,14 +61,12 @@ def test_passes_the_slot_conformance_check(fmu):
 
 @pytest.mark.parametrize("preset,dt", [("sc2", 0.02), ("sc1", 0.05)])
 def test_fmu_references_are_the_python_guidances(fmu, preset, dt):
-    sc = SCENARIOS[preset]
-    unit = Driven(fmu)
+    sc = loop_case(preset)
+    unit = _driven(fmu, preset)
     try:
-        for name, value in preset_parameters(preset).items():
-            unit.set(name, value)
-        inputs = _estimates(sc, w_TO_T=sc.target.w_TO_T0.tolist())
+        inputs = _estimates(sc, w_TO_T=sc.w_TO_T0.tolist())
         unit.initialise(**inputs)
-        gd = Guidance(GuidanceConfig.preset(preset))
+        gd = Guidance(guidance_config(preset))
         est = Estimates.from_ports(inputs)
         refs = gd.initial(0.0, est).as_ports()
         for k in range(5):
@@ -110,10 +117,24 @@ def test_inconsistent_timeline_is_reported(unit):
     assert any(status == 3 and "t_point" in msg for status, msg in unit.messages)
 
 
-def test_bad_nominal_preset_is_reported_by_name(unit):
-    unit.set("nominal_preset", 3)
+@pytest.mark.parametrize("name,value", [("arm_lengths_m", [0.19, 0.0, 0.8, 0.21, 0.16]),
+                                        ("q_C_A0", [1.0, 0.0, 1.0, 0.0])])
+def test_a_bad_arm_parameter_is_one_line_naming_it(unit, name, value):
+    unit.set(name, value)
     unit.initialise(**_estimates())
-    assert any(status == 3 and "nominal_preset" in msg for status, msg in unit.messages)
+    errors = [msg for status, msg in unit.messages if status == 3]
+    assert len(errors) == 1 and f"parameter {name}" in errors[0] and "Traceback" not in errors[0]
+
+
+def test_placeholder_arm_runs_and_warns_once_naming_it(fmu):
+    bare = Driven(fmu)   # the start values: a placeholder arm
+    try:
+        bare.initialise(**_estimates())
+        assert not any(status >= 3 for status, _ in bare.messages)
+        warnings = [msg for status, msg in bare.messages if status == 1]
+        assert len(warnings) == 1 and "arm_lengths_m" in warnings[0]
+    finally:
+        bare.close()
 
 
 def test_initialisation_before_the_estimates_exist_gives_no_reference(unit):

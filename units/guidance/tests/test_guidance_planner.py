@@ -3,10 +3,12 @@ import numpy as np
 import pytest
 
 from proxops.units.common import arm_model, quaternion as quat
-from proxops.units.common.spacecraft import SC2
+from proxops.units.common.tests.scenario_data import loop_case
 from proxops.units.guidance.planner import (EndEffectorGuidance, TargetEstimate, Timeline,
                                             predict_frame_on_target)
 from proxops.units.guidance.trajectory import PoseState
+
+SC2 = loop_case("sc2")   # scenarios/sc2_leo.toml
 
 W_TO_T = np.array([0.0, np.radians(2.5), 0.0])  # SC2 tumble, rad/s
 
