@@ -29,10 +29,16 @@ from pathlib import Path
 
 CAUSALITIES = ("input", "output", "parameter")
 TYPES = ("Real", "Integer", "Boolean", "String")
+#: values a master sets per run through a String parameter (``side_channel = ...``):
+#: ``image_folder``, a folder the unit writes its images into, as
+#: ``<instance>_<image time in ns, 13 digits>.jpg`` (or ``.png``), each file
+#: appearing whole (written under a dot-name, then renamed); the master moves
+#: them into the run's log and owns the folder (one per run)
+SIDE_CHANNELS = ("image_folder",)
 
 _NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _PORT_KEYS = {"name", "causality", "type", "size", "unit", "frame", "start",
-              "optional", "required", "description"}
+              "optional", "required", "description", "side_channel"}
 _CONTRACT_KEYS = {"slot", "summary", "default_step_s", "port", "behaviour"}
 
 
@@ -62,6 +68,7 @@ class Port:
     start: tuple | None = None
     optional: bool = False
     description: str = ""
+    side_channel: str | None = None   # one of SIDE_CHANNELS: a value the master sets per run
 
     def __post_init__(self):
         problem = port_problem(self)
@@ -117,6 +124,11 @@ def port_problem(port: Port) -> str | None:
         return 'a Real port needs a unit (use "1" for dimensionless)'
     if port.type != "Real" and port.unit not in (None, ""):
         return f"a {port.type} port has no unit (got {port.unit!r})"
+    if port.side_channel is not None:
+        if port.side_channel not in SIDE_CHANNELS:
+            return f"side_channel {port.side_channel!r} is not one of {', '.join(SIDE_CHANNELS)}"
+        if (port.type, port.causality, port.size) != ("String", "parameter", 1):
+            return "a side channel is a scalar String parameter"
     if port.start is not None:
         try:
             _normalise_start(port.start, port.size, port.type)
@@ -236,7 +248,7 @@ def _parse_port(raw: dict, where: str) -> Port:
     if "start" in kwargs and isinstance(kwargs["start"], list):
         kwargs["start"] = tuple(kwargs["start"])
     for key, kind in (("causality", str), ("type", str), ("optional", bool), ("required", bool),
-                      ("description", str), ("frame", str)):
+                      ("description", str), ("frame", str), ("side_channel", str)):
         if key in raw and not isinstance(raw[key], kind):
             raise ContractError(f"{where}: key {key!r} must be {kind.__name__}, got {raw[key]!r}")
     # `optional = true` is the spelling; `required = false`, the older one, means the same

@@ -71,6 +71,7 @@ class Master:
             inst.setup(t0, t1)
             values = dict(node.spec.parameters)
             values = {node.spec.map.get(k, k): v for k, v in values.items()}
+            values.update(node.side_values)   # the run's own values (e.g. its image folder)
             if "seed" in inst.fmu.variables and "seed" not in values and \
                     inst.fmu.variables["seed"].causality == "parameter":
                 values["seed"] = sc.instance_seed(name)

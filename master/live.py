@@ -1,6 +1,6 @@
 """Things the master does *during* a run besides stepping, as observers called
-after every tick: on-line requirement checks, 3-D frames and camera images for
-the MCAP log. All are declared in the scenario; none knows what a spacecraft is.
+after every tick: on-line requirement checks, 3-D frames and images for the
+MCAP log. All are declared in the scenario; none knows what a spacecraft is.
 """
 from __future__ import annotations
 
@@ -100,7 +100,7 @@ class TransformPublisher:
     The frames are written on the record grid (start + k * interval, the times the
     signals are recorded at), starting with the initial state; ``extra`` are more
     sources of frames (callables of the current values, e.g. the scene's
-    kinematic chains and camera mounts), merged into the same message."""
+    kinematic chains and sensor mounts), merged into the same message."""
 
     def __init__(self, specs, recorder, interval_s=0.1, extra=()):
         self.specs = specs
@@ -157,9 +157,27 @@ class TransformPublisher:
         self.recorder.transforms(t_ticks, frames)
 
 
+IMAGE_FOLDER = "image_folder"   # the side channel of proxops.contract.SIDE_CHANNELS
+
+
+def give_image_folder(specs, system, folder: Path) -> list[str]:
+    """Name ``folder`` (the run's own) to every ``[[images]]`` instance through its
+    contract's image_folder side channel; returns the instances that write images
+    (one whose unit lacks the optional channel writes none: an info line says so)."""
+    writers = []
+    for spec in specs:
+        inst = spec["instance"]
+        if system.set_side_channel(inst, IMAGE_FOLDER, str(folder), "[[images]]"):
+            writers.append(inst)
+        else:
+            system._note(f"[[images]] {inst}: its unit writes no images; none recorded")
+    return writers
+
+
 class ImageImporter:
-    """Moves the frames camera FMUs saved (``<dir>/<instance>_<t_ns>.<ext>``) into
-    the MCAP as foxglove.CompressedImage, topic ``/<instance>/image``."""
+    """Moves the images FMUs wrote into their image folder
+    (``<dir>/<instance>_<t_ns>.<ext>``) into the MCAP as foxglove.CompressedImage,
+    topic ``/<instance>/image``."""
 
     def __init__(self, specs, recorder, frame_dir: Path, interval_s=1.0, keep_files=False):
         self.by_instance = {s["instance"]: s for s in specs}

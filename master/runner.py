@@ -17,7 +17,7 @@ from .engine import RunResult, run
 from .errors import ProxopsError, ScenarioError
 from .lifecycle import (Interrupts, OutputError, OutputFolder, RunInterrupted, RunTemp, Watchdog,
                         os_error_message)
-from .live import ImageImporter, OnlineChecks
+from .live import ImageImporter, OnlineChecks, give_image_folder
 from .recorder import Recorder
 from .scene import observers as scene_observers
 from .system import System
@@ -110,11 +110,11 @@ def _run_in(folder, interrupts, path, sc, record, progress, observers, post, tim
         try:
             interrupts.check()
             frame_dir = out / "frames"
-            if sc.extra.get("images"):
-                frame_dir.mkdir(exist_ok=True)
-                # camera FMUs save frames where this says (see units/camera/README.md)
-                os.environ["PROXOPS_FRAME_DIR"] = str(frame_dir)
             system = System(sc, safety_check=_safety_check(), watch=interrupts)
+            # this run's image folder, named to each image writer through its contract's
+            # side channel (a String parameter; nothing through the environment)
+            if give_image_folder(sc.extra.get("images", []), system, frame_dir):
+                frame_dir.mkdir(exist_ok=True)
             _validate_analysis(sc, system)
             recorder = Recorder(out, sc.record_formats, metadata={
                 "scenario": sc.name, "file": path.name, "seed": sc.seed,
@@ -139,7 +139,7 @@ def _run_in(folder, interrupts, path, sc, record, progress, observers, post, tim
             importer = ImageImporter(sc.extra.get("images", []), recorder, frame_dir)
             live.append(importer)
             # the oldest stamp still to come at master time t: frames taken since the
-            # last import (one import interval, plus a step of the camera)
+            # last import (one import interval, plus a step of the image writer)
             if sc.extra.get("images"):
                 longest = max(node.instance.step_ticks for node in system.nodes.values())
                 recorder.lag_ticks = getattr(importer, "every", TICKS_PER_SECOND) + longest

@@ -67,6 +67,8 @@ class Node:
     recorded: list = field(default_factory=list)  # (name, block, index, kind)
     names: object = None  # slotnames.NameMap: contract names <-> the FMU's names
     channel_metadata: dict = field(default_factory=dict)  # recorded contract name -> FMU name
+    #: FMU parameter -> the value the master sets for this run (contract side channels)
+    side_values: dict = field(default_factory=dict)
 
     @property
     def name(self):
@@ -200,6 +202,28 @@ class System:
         # what report.py and the live observers read (the scenario carries it to them)
         sc.unavailable = dict(self.unavailable)
         sc.unavailable_consumers = slotnames.unavailable_by_consumer(sc, self.unavailable)
+
+    def set_side_channel(self, inst: str, kind: str, value: str, role: str) -> bool:
+        """Set the String parameter the instance's slot contract marks
+        ``side_channel = kind`` to ``value`` for this run; False when the instance's
+        unit lacks that (optional) parameter. ``role`` (the scenario table asking)
+        names the refusal of an instance whose contract has no such channel."""
+        if inst not in self.nodes:
+            raise ScenarioError(f"{role}: no instance '{inst}'", file=self.scenario.path,
+                                instance=inst)
+        contract = self.contracts.get(inst)
+        port = next((p for p in contract.parameters if p.side_channel == kind), None) \
+            if contract is not None else None
+        if port is None:
+            what = f"slot '{contract.slot}'" if contract is not None else "an FMU outside any slot"
+            raise ScenarioError(f"{role}: '{inst}' is {what}, whose contract declares no "
+                                f"{kind} side channel (a String parameter with side_channel "
+                                f"= \"{kind}\")", file=self.scenario.path, instance=inst)
+        if self.fmu_elements(inst, port.name) is None:
+            return False
+        node = self.nodes[inst]
+        node.side_values[node.names.to_fmu(port.name)] = value
+        return True
 
     def _note(self, msg: str):
         self.info.append(msg)

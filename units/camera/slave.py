@@ -1,15 +1,12 @@
 """FMU slave of the camera unit (thin: the model is model.py).
 
 Parameters mirror CameraConfig (presets.sc2_body gives the start values).
-Frames for the log (save_frames = true) are written to the folder named by the
-environment variable PROXOPS_FRAME_DIR (default ./frames) as
-``<instance name>_<image time in ns, 13 digits>.jpg`` (or .png): FMI 2 String
-parameters are not supported by the shared slave base, so the folder comes
-from the environment the master sets up and the tag is the instance name.
+Frames for the log (save_frames = true) are written to the folder in the
+String parameter ``frame_dir`` (the contract's image_folder side channel, which
+the master sets per run) as ``<instance name>_<image time in ns, 13 digits>.jpg``
+(or .png).
 """
 from __future__ import annotations
-
-import os
 
 import numpy as np
 
@@ -27,7 +24,6 @@ from .vision import Prior
 
 _D = sc2_body()
 _O = _D.optics
-FRAME_DIR_ENV = "PROXOPS_FRAME_DIR"
 
 
 def _l(v) -> list[float]:
@@ -113,7 +109,7 @@ class CameraSlave(UnitSlave):
               description="refuse fixes whose predicted attitude error (1 sigma, any axis) is larger"),
         Param("outlier_px", float(_D.outlier_px), unit="px", min=0.0, description="marker residual above which it is dropped as an outlier"),
         Param("track_timeout", float(_D.track_timeout_s), unit="s", min=0.0, description="how long the last fix seeds matching"),
-        Param("save_frames", False, description="write every image to $PROXOPS_FRAME_DIR for the log"),
+        Param("save_frames", False, description="write every image to frame_dir for the log"),
         Param("frame_png", False, description="save PNG instead of JPEG"),
         Param("debug_overlay", False, description="saved frames carry detections and reprojected axes"),
     ]
@@ -139,7 +135,7 @@ class CameraSlave(UnitSlave):
                 seed=int(p.seed), latency_s=float(p.latency), max_reproj_px=float(p.max_reproj_px),
                 max_sigma_att_rad=float(p.max_sigma_att),
                 outlier_px=float(p.outlier_px), track_timeout_s=float(p.track_timeout),
-                save_frames=bool(p.save_frames), frame_dir=os.environ.get(FRAME_DIR_ENV, "frames"),
+                save_frames=bool(p.save_frames), frame_dir=p.frame_dir,
                 frame_tag=self.instance_name or "camera", frame_png=bool(p.frame_png),
                 debug_overlay=bool(p.debug_overlay))
         except ValueError as exc:

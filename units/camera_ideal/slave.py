@@ -18,6 +18,7 @@ def _l(v) -> list[float]:
 
 class CameraIdealSlave(UnitSlave):
     slot = "camera"
+    omit_ports = ("frame_dir",)   # it draws no images
     parameters = [
         Param("r_S_B", _l(_D.r_S_B), unit="m", description="camera origin on the host body B, in B"),
         Param("q_B_S", _l(_D.q_B_S), description="camera mounting: maps S (z boresight, x right, y down) to B"),

@@ -52,7 +52,7 @@ import numpy as np
 from pythonfmu import Fmi2Slave
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
-from pythonfmu.variables import Boolean, Integer, Real
+from pythonfmu.variables import Boolean, Integer, Real, String
 
 from proxops.contract import si
 
@@ -62,7 +62,7 @@ __all__ = ["UnitSlave", "Param", "Port", "UnitError"]
 
 _DTYPES = {"Real": np.float64, "Integer": np.int64, "Boolean": np.bool_}
 _VARIABLE_CLASSES = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
-_PY_SCALAR = {"Real": float, "Integer": int, "Boolean": bool}
+_PY_SCALAR = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 # below this many value references pythonfmu's per-scalar loop is quicker than
 # the numpy gather/scatter (measured: ~0.15 us per scalar vs ~2 us fixed)
 _FAST_PATH_MIN_VARS = 12
@@ -77,7 +77,8 @@ class Param:
     """A unit parameter; a list default makes a vector (structured names ``name[i]``).
 
     ``type`` is inferred from the default (bool -> Boolean, int -> Integer,
-    float/list -> Real) unless given. ``min``/``max`` bound every element.
+    str -> String, float/list -> Real) unless given. ``min``/``max`` bound every
+    element. A String parameter is a scalar (e.g. a folder the master names).
     """
     name: str
     default: Any
@@ -109,6 +110,8 @@ def _same_kind(value, type_: str) -> bool:
     """Whether a default value may be converted to the parameter's type (no bool -> number)."""
     if type_ == "Boolean":
         return isinstance(value, (bool, np.bool_))
+    if type_ == "String":
+        return isinstance(value, str)
     if isinstance(value, (bool, np.bool_)):
         return False
     if type_ == "Integer":
@@ -117,6 +120,8 @@ def _same_kind(value, type_: str) -> bool:
 
 
 def _infer_type(values) -> str:
+    if all(isinstance(v, str) for v in values):
+        return "String"
     if all(isinstance(v, (bool, np.bool_)) for v in values):
         return "Boolean"
     if all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in values) \
@@ -181,6 +186,10 @@ def _class_spec(cls) -> _Spec:
         else:
             ports.append(port)
         params[param.name] = param
+    for p in ports:
+        if p.type == "String" and (p.causality != "parameter" or p.size != 1):
+            # a master connects no Strings; a String is a scalar setting such as a folder
+            raise ContractError(f"{where}: String port {p.name!r} must be a scalar parameter")
     names = [p.name for p in ports]
     dupes = sorted({n for n in names if names.count(n) > 1})
     if dupes:
@@ -274,6 +283,7 @@ class UnitSlave(Fmi2Slave):
         self._outputs: dict[str, np.ndarray] = {}
         self._inputs: dict[str, Any] = {}
         self._scalar_inputs: list[tuple[str, np.ndarray, type]] = []
+        self._strings: dict[str, str] = {}   # String parameters (not in the flat arrays)
         self._start_time = 0.0
         self._error: str | None = None
         self._in_init = False
@@ -292,6 +302,8 @@ class UnitSlave(Fmi2Slave):
         # one numpy gather/scatter (see _fast_get) instead of a Python call per
         # scalar, and one finiteness check covers every Real output. Outputs
         # come first, so the Real outputs are one contiguous block.
+        self._register_strings([p for p in ports if p.type == "String"])
+        ports = [p for p in ports if p.type != "String"]
         layout = sorted(ports, key=lambda port: port.causality != "output")
         sizes = {kind: sum(p.size for p in ports if p.type == kind) for kind in _DTYPES}
         self._flat = {kind: np.zeros(n, dtype=_DTYPES[kind]) for kind, n in sizes.items()}
@@ -342,6 +354,24 @@ class UnitSlave(Fmi2Slave):
                     set_index[vr] = position
             self._get_index[kind], self._set_index[kind] = get_index, set_index
 
+    def _register_strings(self, ports):
+        # looked up in self._strings at each call, so an FMU state restore (which
+        # replaces the dict) keeps the variables pointing at the current values
+        for port in ports:
+            self._strings[port.name] = port.start_values[0]
+            var = String(port.name, causality=Fmi2Causality.parameter,
+                         variability=Fmi2Variability.fixed, initial=Fmi2Initial.exact,
+                         description=port.description or None,
+                         getter=functools.partial(self._strings_get, port.name),
+                         setter=functools.partial(self._strings_set, port.name))
+            self.register_variable(var, nested=False)
+
+    def _strings_get(self, name: str) -> str:
+        return self._strings[name]
+
+    def _strings_set(self, name: str, value) -> None:
+        self._strings[name] = str(value)
+
     def _positions(self, table: np.ndarray, vrs):
         """Flat-array positions of vrs, or None if one is not in the table (the
         per-scalar path of pythonfmu then handles it, with its errors)."""
@@ -379,6 +409,9 @@ class UnitSlave(Fmi2Slave):
         values = {}
         for port in self._spec.ports:
             if port.causality != "parameter":
+                continue
+            if port.type == "String":
+                values[port.name] = self._strings[port.name]
                 continue
             arr = self._values[port.name]
             if port.type == "Real" and not np.isfinite(arr).all():
@@ -493,6 +526,11 @@ class UnitSlave(Fmi2Slave):
 
     def set_boolean(self, vrs, values):
         self._set("Boolean", Fmi2Slave.set_boolean, vrs, values)
+
+    def set_string(self, vrs, values):
+        if self._in_init:
+            self._init_dirty = True
+        Fmi2Slave.set_string(self, vrs, values)
 
     def get_real(self, vrs):
         return self._get("Real", Fmi2Slave.get_real, vrs)

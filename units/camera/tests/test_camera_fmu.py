@@ -36,9 +36,9 @@ def _truth_inputs(model, k):
     return type(p)(p.r_B_O, p.q_O_B, np.zeros(3), q_O_T)
 
 
-def test_measures_the_tumbling_target_through_fmi(unit, tmp_path, monkeypatch):
-    monkeypatch.setenv("PROXOPS_FRAME_DIR", str(tmp_path))
+def test_measures_the_tumbling_target_through_fmi(unit, tmp_path):
     unit.set("save_frames", [True])
+    unit.set("frame_dir", [str(tmp_path)])   # the master's side channel (a String parameter)
     reference = CameraModel(presets.sc2_body())
     p0 = _truth_inputs(reference, 0)
     unit.initialise(r_B_O=p0.r_B_O.tolist(), q_O_B=p0.q_O_B.tolist(), r_T_O=p0.r_T_O.tolist(),

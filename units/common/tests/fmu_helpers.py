@@ -48,14 +48,14 @@ class Driven:
         kind = self.type[names[0]]
         vrs = [self.vr[n] for n in names]
         {"Real": self.slave.setReal, "Integer": self.slave.setInteger,
-         "Boolean": self.slave.setBoolean}[kind](vrs, values)
+         "Boolean": self.slave.setBoolean, "String": self.slave.setString}[kind](vrs, values)
 
     def get(self, base, size=1):
         names = self.names(base, size)
         kind = self.type[names[0]]
         vrs = [self.vr[n] for n in names]
         return {"Real": self.slave.getReal, "Integer": self.slave.getInteger,
-                "Boolean": self.slave.getBoolean}[kind](vrs)
+                "Boolean": self.slave.getBoolean, "String": self.slave.getString}[kind](vrs)
 
     def initialise(self, start_time=0.0, **inputs):
         self.slave.setupExperiment(startTime=start_time)
