@@ -5,37 +5,51 @@ MCAP log. All are declared in the scenario; none knows what a spacecraft is.
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .errors import ScenarioError
 from .expressions import Expression
+from .report import narrowed_window
 from .ticks import TICKS_PER_SECOND, to_ticks
 
 
-def _value(blk, i, scale) -> float:
-    """One current value; converted to the contract's unit where the FMU's differs
-    (only then: the identity is not applied, so -0.0 stays -0.0)."""
-    v = float(blk.raw[i])
+def _value(raw, i, scale) -> float:
+    """One value; converted to the contract's unit where the FMU's differs (only
+    then: the identity is not applied, so -0.0 stays -0.0)."""
+    v = float(raw[i])
     return v if scale is None else v * scale[0] + scale[1]
 
 
 class CurrentValues:
-    """Current output values of the running system, addressed like recorded signals
-    (contract names, in the contract's units: the System's record_scale)."""
+    """Output values of the running system, addressed like recorded signals
+    (contract names, in the contract's units: the System's record_scale).
 
-    def __init__(self, master):
+    ``held``: the values as the log holds them at the master's time t -- an
+    instance that has already stepped past t counts with its outputs from before
+    that step (the zero-order hold of report.SignalSet); else its latest outputs."""
+
+    def __init__(self, master, held=False):
+        self._master = master if held else None
         self._index = {}
         for name, node in master.system.nodes.items():
             scale = getattr(node, "record_scale", None) or {}
+            before = {id(blk): p for blk, p in zip(node.outputs, node.prev)}
             for elname, blk, idx in node.recorded:
                 base, k = elname, None
                 if elname.endswith("]") and "[" in elname:
                     b, i = elname[:-1].rsplit("[", 1)
                     if i.isdigit():
                         base, k = b, int(i) - 1
-                self._index.setdefault((name, base), []).append((k, blk, idx, scale.get(elname)))
+                self._index.setdefault((name, base), []).append(
+                    (k, node, blk.raw, before.get(id(blk)), idx, scale.get(elname)))
+
+    def _raw(self, node, now, before):
+        if self._master is not None and before is not None and node.t_cur > self._master.t:
+            return before
+        return now
 
     def get(self, ref):
         inst, field, idx = ref
@@ -44,53 +58,92 @@ class CurrentValues:
             raise KeyError(f"{inst}.{field}")
         if idx is not None:
             items = [it for it in items if it[0] == idx]
-            return np.array([[_value(*items[0][1:])]])
+        values = [_value(self._raw(node, now, before), i, sc) for _, node, now, before, i, sc in items]
+        if idx is not None:
+            return np.array([[values[0]]])
         if items[0][0] is None:
-            return np.array([_value(*items[0][1:])])
-        return np.array([[_value(blk, i, sc) for _, blk, i, sc in items]])
+            return np.array([values[0]])
+        return np.array([values])
 
     def values(self, expr: Expression):
         return {ref: self.get(ref) for ref in expr.refs}
 
 
-class OnlineChecks:
-    """Evaluates ``[[requirements]]`` that have a ``signal`` while the run goes,
-    and warns the first time each one fails (the final verdict is computed from
-    the log afterwards, over the whole window)."""
+@dataclass
+class LiveVerdict:
+    """What the on-line check of one ``signal`` requirement saw over its window:
+    the extreme value (the larger for a ``max`` limit, else the smaller), the
+    first failure, and when the ``from_first``/``until_first`` events happened
+    (None: not yet). The report takes it as the requirement's result."""
+    reduce: str
+    value: float | None = None
+    t_value: float | None = None
+    first_failure: tuple[float, float] | None = None   # (t in s, value)
+    opened_s: float | None = None
+    closed_s: float | None = None
 
-    def __init__(self, specs, interval_s=0.1, warn=print):
+
+class OnlineChecks:
+    """Evaluates ``[[requirements]]`` that have a ``signal`` at every tick of the run,
+    with the values the master holds then, over their window (``window``,
+    ``from_first``, ``until_first``, as the report reads them); warns the first
+    time each one fails, and keeps the extreme value (``verdicts``), which the
+    report uses instead of re-reading the log. A requirement whose signals a unit
+    lacks is left to the report (it says "not available")."""
+
+    def __init__(self, specs, warn=print):
         self.specs = [s for s in specs if "signal" in s and s.get("online", True)]
-        self.exprs = [Expression(s["signal"], f"[[requirements]] {s.get('name')}") for s in self.specs]
-        self.every = to_ticks(interval_s)
-        self.failed = {}
+        where = [f"[[requirements]] {s.get('name')}" for s in self.specs]
+        self.exprs = [Expression(s["signal"], w) for s, w in zip(self.specs, where)]
+        self.events = [{k: Expression(s[k], w) for k in ("from_first", "until_first") if k in s}
+                       for s, w in zip(self.specs, where)]
+        self.verdicts = {s["name"]: LiveVerdict("min" if "min" in s and "max" not in s else "max")
+                         for s in self.specs}
         self.warn = warn
-        self._next = 0
         self._values = None
 
+    def start(self, master):
+        self(master.t, master)   # the initial state is part of the window, as in the log
+
+    def _now(self, expr) -> float:
+        return float(np.ravel(expr.evaluate(self._values.values(expr)))[0])
+
     def __call__(self, t_ticks, master):
-        if not self.specs or t_ticks < self._next:
+        if not self.specs:
             return
-        self._next = t_ticks + self.every
         if self._values is None:
-            self._values = CurrentValues(master)
+            self._values = CurrentValues(master, held=True)
         t_s = t_ticks / TICKS_PER_SECOND
-        for spec, expr in zip(self.specs, self.exprs):
-            if spec["name"] in self.failed:
-                continue
-            lo, hi = spec.get("window", [-np.inf, np.inf])
-            if not lo <= t_s <= hi:
+        for spec, expr, events in zip(self.specs, self.exprs, self.events):
+            verdict = self.verdicts.get(spec["name"])
+            if verdict is None:
                 continue
             try:
-                v = float(np.ravel(expr.evaluate(self._values.values(expr)))[0])
-            except KeyError:
-                continue
-            bad = ("max" in spec and v > spec["max"]) or ("min" in spec and v < spec["min"])
-            if bad:
-                self.failed[spec["name"]] = (t_s, v)
-                msg = f"requirement '{spec['name']}' fails at t = {t_s:.3f} s (value {v:.4g})"
-                master.warnings.append(msg)
-                master.shown_warnings.append(msg)
-                self.warn(f"warning: {msg}")
+                self._check(t_s, spec, expr, events, verdict, master)
+            except KeyError:   # a signal no unit of this run gives: the report says so
+                del self.verdicts[spec["name"]]
+
+    def _check(self, t_s, spec, expr, events, verdict, master):
+        if "from_first" in events and verdict.opened_s is None and self._now(events["from_first"]) > 0.5:
+            verdict.opened_s = t_s
+        if "until_first" in events and verdict.closed_s is None and self._now(events["until_first"]) > 0.5:
+            verdict.closed_s = t_s
+        lo, hi = narrowed_window(spec, {"from_first": verdict.opened_s,
+                                        "until_first": verdict.closed_s})
+        if not lo <= t_s <= hi:
+            return
+        v = self._now(expr)
+        if np.isnan(v):
+            return
+        if verdict.value is None or (v > verdict.value if verdict.reduce == "max" else v < verdict.value):
+            verdict.value, verdict.t_value = v, t_s
+        bad = ("max" in spec and v > spec["max"]) or ("min" in spec and v < spec["min"])
+        if bad and verdict.first_failure is None:
+            verdict.first_failure = (t_s, v)
+            msg = f"requirement '{spec['name']}' fails at t = {t_s:.3f} s (value {v:.4g})"
+            master.warnings.append(msg)
+            master.shown_warnings.append(msg)
+            self.warn(f"warning: {msg}")
 
 
 class TransformPublisher:

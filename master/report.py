@@ -4,24 +4,24 @@ Everything is declared in the scenario (the master knows no spacecraft)::
 
     [[metrics]]
     name = "ee_pos_err_at_grasp_m"
-    signal = "norm(plant.r_E_O - control.r_E_O_ref)"
+    signal = "norm(arm.r_E_O - guide.r_E_O_ref)"
     reduce = "at_first"          # max | min | mean | final | initial | at | at_first
-    event = "control.grip"       # for at_first: first time this is true
+    event = "guide.grip"         # for at_first: first time this is true
     # after = 60.0               # at_first: this many s after the event
     # window = [t0, t1], from_first = "expr", until_first = "expr": the time window
     # (metrics and plots)
     unit = "m"
-    paper = "< 0.01 (SC1)"       # optional reference value shown in the report
+    paper = "< 0.01"             # optional reference value shown in the report
 
     [[requirements]]
     name = "EE position error at grasp < 1 cm"
-    metric = "ee_pos_err_at_grasp_m"     # or signal = "..." (checked on-line too)
+    metric = "ee_pos_err_at_grasp_m"     # or signal = "..." (decided on-line: live.py)
     max = 0.01
 
     [[plots]]
     name = "ee_position_error"
     title = "End-effector position error"
-    signals = ["norm(plant.r_E_O - control.r_E_O_ref)"]
+    signals = ["norm(arm.r_E_O - guide.r_E_O_ref)"]
     ylabel = "m"
 
 Signals are read back from run.mcap; an expression is evaluated on the time
@@ -110,22 +110,41 @@ def _window(spec: dict, signals: SignalSet, where: str, span: RunSpan = RunSpan(
             strict=False) -> tuple[float, float]:
     """[t0, t1] from ``window``, narrowed by ``from_first`` / ``until_first`` events.
     With ``strict``, a window the log does not cover raises NotEvaluated."""
-    lo, hi = spec.get("window", [-math.inf, math.inf])
-    if strict and min(hi, span.stop_s) > span.reached_s + 1e-9:
+    if strict:
+        _check_window_end(spec, span)
+    events = {k: _first_true(signals, spec[k], where) for k in ("from_first", "until_first")
+              if k in spec}
+    if strict:
+        _check_events(spec, span, events)
+    return narrowed_window(spec, events)
+
+
+def _check_window_end(spec: dict, span: RunSpan) -> None:
+    """NotEvaluated when the window ends after the run did."""
+    hi = spec.get("window", [-math.inf, math.inf])[1]
+    if min(hi, span.stop_s) > span.reached_s + 1e-9:
         end = f"{hi:g} s" if math.isfinite(hi) else f"the scenario's stop time, {span.stop_s:g} s"
         raise NotEvaluated(f"its window ends at {end}, the run ended at {span.reached_s:g} s")
+
+
+def _check_events(spec: dict, span: RunSpan, events: dict) -> None:
+    """NotEvaluated when a window's event had not happened when a shortened run
+    ended. ``events``: the first time of each of ``from_first``/``until_first`` (None: never)."""
+    for key in ("from_first", "until_first"):
+        if key in spec and events.get(key) is None and not span.complete:
+            raise NotEvaluated(f"'{spec[key]}' had not happened by t = "
+                               f"{span.reached_s:g} s, when the run ended")
+
+
+def narrowed_window(spec: dict, events: dict) -> tuple[float, float]:
+    """[t0, t1]: ``window`` narrowed by the first times of its events (None: never);
+    the log's and the on-line check's one rule."""
+    lo, hi = spec.get("window", [-math.inf, math.inf])
     if "from_first" in spec:
-        start = _first_true(signals, spec["from_first"], where)
-        if start is None and strict and not span.complete:
-            raise NotEvaluated(f"'{spec['from_first']}' had not happened by t = "
-                               f"{span.reached_s:g} s, when the run ended")
+        start = events["from_first"]
         lo = max(lo, start) if start is not None else math.inf
-    if "until_first" in spec:
-        end = _first_true(signals, spec["until_first"], where)
-        if end is None and strict and not span.complete:
-            raise NotEvaluated(f"'{spec['until_first']}' had not happened by t = "
-                               f"{span.reached_s:g} s, when the run ended")
-        hi = min(hi, end) if end is not None else hi
+    if "until_first" in spec and events["until_first"] is not None:
+        hi = min(hi, events["until_first"])
     return lo, hi
 
 
@@ -180,9 +199,21 @@ def compute_metric(spec: dict, signals: SignalSet, span: RunSpan = RunSpan()):
 PASS, FAIL, NOT_EVALUATED = "pass", "fail", "not evaluated"
 
 
-def check_requirements(specs, metrics: dict, signals: SignalSet, span: RunSpan = RunSpan()) -> list[dict]:
+def _live_value(spec: dict, verdict, span: RunSpan):
+    """A ``signal`` requirement's value as the run's on-line check found it (live.py):
+    the same window rules as from the log, not read again."""
+    _check_window_end(spec, span)
+    _check_events(spec, span, {"from_first": verdict.opened_s, "until_first": verdict.closed_s})
+    return verdict.value
+
+
+def check_requirements(specs, metrics: dict, signals: SignalSet, span: RunSpan = RunSpan(),
+                       live: dict | None = None) -> list[dict]:
     """One result per requirement: name, status, passed (True/False, None when not
-    evaluated), value, limit, and a reason when not evaluated."""
+    evaluated), value, limit, and a reason when not evaluated. ``live``: the run's
+    on-line verdicts by name (live.OnlineChecks); those requirements are not
+    recomputed from the log."""
+    live = live or {}
     results = []
     for spec in specs:
         name = spec.get("name", "?")
@@ -195,6 +226,11 @@ def check_requirements(specs, metrics: dict, signals: SignalSet, span: RunSpan =
                 reason = f"metric '{spec['metric']}' not evaluated: {m.get('reason')}"
             elif m.get("status") not in (None, PASS, FAIL, "evaluated"):
                 reason = m.get("reason") or f"metric '{spec['metric']}' {m.get('status')}"
+        elif "signal" in spec and name in live:
+            try:
+                value = _live_value(spec, live[name], span)
+            except NotEvaluated as exc:
+                value, reason = None, str(exc)
         elif "signal" in spec:
             sub = {"name": name, "signal": spec["signal"],
                    "reduce": "min" if "min" in spec and "max" not in spec else "max",
@@ -448,7 +484,8 @@ def postprocess(sc, out_dir: Path, summary: dict) -> dict:
                                   if spec["name"] in skipped else {"value": value, "status": "evaluated"})
         if spec.get("summary_key"):
             extra[spec["summary_key"]] = value
-    requirements = check_requirements(sc.requirements, detailed, signals, span)
+    requirements = check_requirements(sc.requirements, detailed, signals, span,
+                                      getattr(sc, "live_verdicts", None))
     plots = make_plots(plot_specs, signals, Path(out_dir) / "plots")
     result = {"description": sc.description, **extra, "metrics": metrics,
               "requirements": requirements}

@@ -131,7 +131,9 @@ def _run_in(folder, interrupts, path, sc, record, progress, observers, post, tim
             if "system" in locals():
                 system.close()
             raise OutputError(os_error_message(exc, out)) from None
-        live = [OnlineChecks(sc.requirements, warn=lambda m: print(m, file=sys.stderr))]
+        checks = OnlineChecks(sc.requirements, warn=lambda m: print(m, file=sys.stderr))
+        sc.live_verdicts = checks.verdicts   # the report's requirement results (report.py)
+        live = [checks]
         if recorder is not None:
             # /tf and the 3-D scene on the record grid (0.1 s when every step is recorded)
             grid_s = to_seconds(sc.record_interval_ticks) if sc.record_interval_ticks else 0.1
