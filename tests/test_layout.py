@@ -1,6 +1,11 @@
-"""The layout's rules that imports alone can break: units never reach up into the master."""
+"""The layout's rules: the import names resolve from the tree itself (README.md,
+Import names), and units never reach up into the master."""
 import ast
+import subprocess
+import sys
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -39,3 +44,44 @@ def test_the_scan_sees_relative_and_absolute_imports():
     assert "proxops.units.camera.model" in found
     assert "proxops.master.runner" in found and "proxops.master.report" in found
     assert len(_unit_code()) > 50   # the scan reads the units' code, not an empty folder
+
+
+def _roots() -> list[str]:
+    """setup.py's ROOTS: the folders installed as proxops.<folder>."""
+    tree = ast.parse((ROOT / "setup.py").read_text())
+    (value,) = [n.value for n in tree.body if isinstance(n, ast.Assign)
+                and any(getattr(t, "id", None) == "ROOTS" for t in n.targets)]
+    return list(ast.literal_eval(value))
+
+
+def test_every_installed_folder_has_its_link():
+    assert set(_roots()) == {"master", "units", "contract"}
+    for root in _roots():
+        link = ROOT / "proxops" / root
+        assert link.is_symlink() and link.resolve() == ROOT / root
+
+
+def test_a_bare_interpreter_with_only_the_repository_imports_the_real_files():
+    # -I -S: no site-packages, so no installed proxops and no editable-install hook
+    code = ("import sys, importlib.util as u; sys.path.insert(0, sys.argv[1]); "
+            "import proxops.contract; "
+            "print(u.find_spec('proxops.master.runner').origin); print(proxops.contract.__file__)")
+    out = subprocess.run([sys.executable, "-I", "-S", "-c", code, str(ROOT)], capture_output=True,
+                         text=True, timeout=60, cwd="/")
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == [str(ROOT / "master" / "runner.py"),
+                                  str(ROOT / "contract" / "__init__.py")]
+
+
+@pytest.mark.parametrize("on_path", [True, False])
+def test_a_static_resolver_finds_the_master_from_the_tree(on_path):
+    import jedi
+    source = "import proxops.master.runner as runner\nrunner.run_scenario\n"
+    project = jedi.Project(ROOT, added_sys_path=[str(ROOT)] if on_path else [],
+                           smart_sys_path=False)
+    script = jedi.Script(source, path=ROOT / "probe.py", project=project,
+                         environment=jedi.create_environment(sys.executable, safe=False))
+    found = [d.module_path.resolve() for d in script.goto(2, 8, follow_imports=True)]
+    # found through the tree, and only through it: the installed package is an import
+    # hook no static reader can follow
+    assert found == ([ROOT / "master" / "runner.py"] if on_path else [])
