@@ -20,14 +20,14 @@ Scenario section (all optional; docs/scenario-format.md, Campaigns)::
     percent_is = "3sigma"        # how a `relative` value is read: "3sigma" or "1sigma"
 
     [[analysis.monte_carlo.dispersions]]
-    target = "plant.m_C"         # instance.parameter, or one element "plant.I_C_C[1]"
+    target = "body.m"           # instance.parameter, or one element "body.I[1]"
     relative = 0.05              # Gaussian, 5 % of the nominal value (3-sigma)
     # sigma = 0.01               # or an absolute 1-sigma in the parameter's unit
 
     [[analysis.error_budget.sources]]
-    name = "thrusters"
-    replace = ["thrusters=thrusters"]         # swap the real unit in
-    # set = ["plant.r_Ccom_C=[0.02, 0.0, 0.0]"]  # or move a parameter to its worst case
+    name = "actuator"
+    replace = ["actuator=actuator_real"]      # swap the real unit in
+    # set = ["body.r_com=[0.02, 0.0, 0.0]"]  # or move a parameter to its worst case
 """
 from __future__ import annotations
 

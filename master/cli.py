@@ -301,7 +301,7 @@ def cmd_bench(args):
 
 def build_parser():
     p = argparse.ArgumentParser(prog="proxops", description=(
-        "FMI co-simulation of a servicing spacecraft capturing a target with a 7-DoF arm."))
+        "FMI co-simulation master: runs, checks, benchmarks and campaigns over scenarios of FMUs."))
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", help="run a scenario (name from `proxops list`, a .toml or an .ssp)")
@@ -382,8 +382,8 @@ def build_parser():
     eb.set_defaults(func=cmd_eb)
 
     be = sub.add_parser("bench", help="benchmarks: all, master, scenario NAME, campaign [NAME], or a unit's "
-                                      "(plant, camera, ...)")
-    be.add_argument("what", help="all | master | scenario | campaign | a unit benchmark (plant, camera, navigation)")
+                                      "(entry point proxops.bench)")
+    be.add_argument("what", help="all | master | scenario | campaign | a unit's benchmark (entry point proxops.bench)")
     be.add_argument("name", nargs="?", default=None, metavar="NAME",
                     help="for `scenario`: the scenario to time; for `campaign`: its scenario "
                          "(default: the one declaring [analysis.bench] campaign = true)")

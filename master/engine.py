@@ -250,7 +250,7 @@ def run(system: System, recorder=None, progress=None, observers=(), timing=False
     except ProxopsError as exc:
         error = exc
     finally:
-        for obs in observers:  # e.g. the last camera frames into the log
+        for obs in observers:  # e.g. the last images into the log
             finish = getattr(obs, "finish", None)
             if finish is not None:
                 finish(master)

@@ -2,8 +2,8 @@
 
 A scenario declares what it wants computed, e.g.::
 
-    signal = "norm(plant.r_E_O - control.r_E_O_ref)"
-    signal = "qangle_deg(plant.q_O_C, control.q_O_C_ref)"
+    signal = "norm(arm.r_E_O - guide.r_E_O_ref)"
+    signal = "qangle_deg(body.q_O_B, guide.q_O_B_ref)"
 
 ``inst.field`` names a recorded output (a vector field is an (n, k) array,
 ``inst.field[2]`` one 1-based element). Only arithmetic, comparisons, indexing and

@@ -6,7 +6,7 @@ a JSON Schema, log time = simulation time in ns. A structured-name vector
 closed and written) at least once per second of wall time, so a run that is
 killed leaves a file readable up to its last flush.
 
-Images, 3-D frames, the scene, camera calibrations and estimated poses go on
+Images, 3-D frames, the scene, imager calibrations and estimated poses go on
 their own channels as Foxglove's well-known protobuf messages
 (``foxglove.CompressedImage`` with the JPEG/PNG bytes as they are,
 ``foxglove.FrameTransforms``, ``foxglove.SceneUpdate``, ...), built by
@@ -81,7 +81,7 @@ class Recorder:
 
     Messages reach the file in log-time order although they are produced out of
     it: an instance with a 1 s step records its outputs stamped at the *end* of
-    its step, before the faster ones catch up, and camera frames are imported in
+    its step, before the faster ones catch up, and images are imported in
     batches after they were taken. Messages wait in a buffer until the master's
     time, less ``lag_ticks`` (the oldest stamp anything may still bring: the
     image import interval plus the longest step), has passed them -- see

@@ -494,7 +494,7 @@ def postprocess(sc, out_dir: Path, summary: dict) -> dict:
     if getattr(sc, "unavailable_consumers", None):
         result["not_available"] = {k: [f"not available ({r})" for r in v]
                                    for k, v in sc.unavailable_consumers.items()}
-    from .report_media import build as scene_media  # camera frames, 3-D views (docs/foxglove.md)
+    from .report_media import build as scene_media  # images, 3-D views (docs/foxglove.md)
 
     media_html = scene_media(sc, Path(out_dir), signals)
     write_html(Path(out_dir) / "report.html", {**summary, **result}, metric_specs, plots, media_html)

@@ -1,12 +1,12 @@
 """Pictures of a run for report.html, drawn only from what run.mcap holds.
 
-* camera frames at key times (start, mid-approach, the scenario's event, e.g.
-  the grasp), with the frames listed in the camera's ``overlay`` projected into
-  them through the recorded calibration: estimates of the camera's own pipeline
-  (frames attached to the camera frame) as axes, other frames (truth and
-  navigation estimates) as labelled points;
+* the images of every scene ``camera`` at key times (start, middle, the
+  scenario's event), with the frames listed in its ``overlay`` projected into
+  them through the recorded calibration: the imager's own estimates (frames
+  attached to its frame) as axes, other frames (truth and other estimates) as
+  labelled points;
 * a 3-D snapshot of the configuration at the event, from outside;
-* a GIF of the approach and the capture from a chase view.
+* a GIF of the run from a chase view.
 
 The 3-D pictures draw the recorded foxglove.SceneUpdate entities (the same ones
 Foxglove shows) on the recorded /tf frames, with matplotlib; the GIF is written
@@ -145,7 +145,7 @@ def camera_frame(rec: Recording, topic, t_ns, overlay=(), overlay_delay_s=0.0, a
     """(picture BGR uint8 or None, image time ns, text notes) nearest to t_ns.
 
     ``outline = (frame, body)``: the box entities of ``body`` drawn at ``frame``
-    (e.g. the target as the camera's own fix places it)."""
+    (e.g. a body as the imager's own fix places it)."""
     import cv2
 
     frames = rec.images.get(topic)

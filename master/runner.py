@@ -27,7 +27,7 @@ REPO_SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 
 def find_scenario(ref: str) -> Path:
-    """A path, or a scenario name: ``sc2-leo`` → scenarios/sc2_leo.toml."""
+    """A path, or a scenario name: ``my-case`` → scenarios/my_case.toml."""
     p = Path(ref)
     if p.suffix in (".toml", ".ssp", ".ssd") or p.exists():
         if not p.exists():

@@ -13,7 +13,7 @@ Format (every key is documented in docs/scenario-format.md)::
 
     [instance.source]
     fmu = "fmus/source.fmu"     # relative to the scenario file, or
-    unit = "plant"              # a unit of the project catalog
+    unit = "demo_decay"         # a unit of a catalog (proxops list)
     step = 0.1
     parameters = { k = 2.0, "r0" = [1, 2, 3] }
 

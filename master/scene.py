@@ -7,7 +7,7 @@ parameters and outputs of instances). Each entry is one of:
 * a **shape** attached to a frame (any /tf frame, by name)::
 
       [[scene]]
-      name = "target bus"
+      name = "bus"
       frame = "T"
       box = [1.0, 1.0, 1.0]          # or sphere = d | cylinder = [d, length] (along z)
                                      # or capsule = [d, length] | arrow = length (along x)
@@ -16,7 +16,7 @@ parameters and outputs of instances). Each entry is one of:
       color = [0.8, 0.8, 0.85, 1.0]  # r g b (a), 0..1, or "#rrggbb"
 
 * a **fixed frame** (``frame`` + ``parent`` + ``translation`` / ``rotation``, no
-  shape), e.g. a camera mounting;
+  shape), e.g. a sensor mounting;
 * a **camera** (``camera = "<instance>"``: an ``[[images]]`` instance; its frame is
   the images' ``frame_id``) with ``parent``, ``translation``, ``rotation`` and the
   pinhole ``width``, ``height``, ``fov_x`` and ``distortion``: it gives the frame,
@@ -355,7 +355,7 @@ class Scene:
 
     # -- while the run goes -------------------------------------------------
     def transforms(self, values):
-        """Fixed frames, camera mounts, chain joints and pose frames at this instant."""
+        """Fixed frames, camera (imager) mounts, chain joints and pose frames at this instant."""
         out = []
         for parent, child, tr, rot, where in self.frames:
             r, q = _evaluate(tr, values, 3, where), _normalised(_evaluate(rot, values, 4, where))

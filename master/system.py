@@ -354,9 +354,10 @@ class System:
                                     f"missing {sorted(missing)}", file=sc.path)
             return list(sc.order)
         # Kahn's algorithm on the instance graph. A feedback cycle is broken at the
-        # instance that feeds the most other instances (in a GNC loop: the plant), so
-        # data then flows forward along the loop -- plant, sensors, estimator,
-        # controller, actuators -- and only the edge back into it is one step late.
+        # instance that feeds the most other instances (in a control loop: the
+        # simulated process), so data then flows forward along the loop -- process,
+        # sensors, estimator, controller, actuators -- and only the edge back into it
+        # is one step late.
         # Ties: fewest unresolved inputs, then declaration order (deterministic).
         preds, succs = defaultdict(set), defaultdict(set)
         for link in self.links:

@@ -85,3 +85,14 @@ def test_a_static_resolver_finds_the_master_from_the_tree(on_path):
     # found through the tree, and only through it: the installed package is an import
     # hook no static reader can follow
     assert found == ([ROOT / "master" / "runner.py"] if on_path else [])
+
+
+def test_the_master_names_no_spacecraft():
+    # "camera" (the 3-D scene's pinhole view, Foxglove's CameraCalibration) and
+    # "target" (SSP connections, dispersion targets) are generic words there
+    import re
+    word = re.compile(r"\b(plant|chaser|sc1|sc2|sc1_geo|sc2_leo)\b", re.IGNORECASE)
+    hits = [f"{p.relative_to(ROOT)}:{n}: {line.strip()}"
+            for p in sorted((ROOT / "master").rglob("*.py")) if "tests" not in p.parts
+            for n, line in enumerate(p.read_text().splitlines(), 1) if word.search(line)]
+    assert not hits, "spacecraft words in master/:\n" + "\n".join(hits)

@@ -276,7 +276,7 @@ def _judge(measured: str, samples: list[list[float]], truth: list[float], tolera
 def reference_response(h: Harness, settings: dict) -> CheckResult:
     """Constant inputs from a reference case -> the outputs settle on the expected values.
 
-    For checks such as "a camera reports the known pose of a reference view" or "a
+    For checks such as "a sensor reports the known value of a reference case" or "a
     controller at its set point commands zero". settings: truth {input: values},
     parameters, settle_steps (10), expected {output: values}, tolerance {output: abs}
     (default 1e-9), valid {output: flag port that must be true}.
