@@ -37,6 +37,15 @@ def test_no_unit_code_imports_the_master():
     assert not offenders, "units import the master:\n" + "\n".join(offenders)
 
 
+def test_no_master_code_imports_the_units():
+    # the master finds units through the catalog entry point only (master/catalog.py)
+    code = [p for p in sorted((ROOT / "master").rglob("*.py")) if "tests" not in p.parts]
+    offenders = [f"{p.relative_to(ROOT)}: {m}" for p in code
+                 for m in _imported_modules(p.read_text(), p.relative_to(ROOT))
+                 if m == "proxops.units" or m.startswith("proxops.units.")]
+    assert not offenders, "the master imports units:\n" + "\n".join(offenders)
+
+
 def test_the_scan_sees_relative_and_absolute_imports():
     # the oracle: source placed like a unit's module, importing the master both ways
     found = _imported_modules("from ...master import runner\nimport proxops.master.report\n"
