@@ -177,8 +177,10 @@ def execute(scenario_path: str, spec: RunSpec, timeout_s: float, stop_time=None)
     """Run one campaign member in a fresh process; never raises for run failures."""
     out = Path(spec.out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    for stale in ("result.json", "summary.json"):  # never read a previous attempt's files
-        (out / stale).unlink(missing_ok=True)
+    (out / "result.json").unlink(missing_ok=True)
+    # a previous attempt's summary stays (it marks the folder as a run's for the run's
+    # own output-folder check) but is never read as this attempt's: its run_id differs
+    stale_run = _run_id(out / "summary.json")
     _atomic_json(out / "overrides.json", {"label": spec.label, **spec.overrides})
     # the run stops itself at the limit (MCAP and summary kept); killed 30 s later if not
     cmd = [sys.executable, "-m", "proxops.master.cli", "run", scenario_path, "--out", str(out),
@@ -210,6 +212,8 @@ def execute(scenario_path: str, spec: RunSpec, timeout_s: float, stop_time=None)
         summary = json.loads(summary_path.read_text())
     except (OSError, ValueError):
         summary = {}
+    if stale_run is not None and summary.get("run_id") == stale_run:
+        summary = {}   # this attempt wrote none
     ok = not timed_out and proc.returncode == 0 and summary.get("completed", False)
     if ok:
         reason = None
@@ -230,6 +234,13 @@ def execute(scenario_path: str, spec: RunSpec, timeout_s: float, stop_time=None)
               "captured": summary.get("captured")}
     _atomic_json(out / "result.json", result)
     return result
+
+
+def _run_id(summary_path: Path):
+    try:
+        return json.loads(summary_path.read_text()).get("run_id")
+    except (OSError, ValueError, AttributeError):
+        return None
 
 
 def _atomic_json(path: Path, data):

@@ -107,6 +107,21 @@ def test_bad_campaign_options_are_one_line(tmp_path, mc_scenario, capsys, args, 
     assert time.monotonic() - t0 < 60
 
 
+def test_a_rerun_never_reads_the_previous_attempts_summary(tmp_path, mc_scenario):
+    """The old summary stays in the folder (it marks it as a run's for the rerun's
+    output-folder check) but an attempt that writes none is not judged by it."""
+    out = tmp_path / "run_0000"
+    spec = campaign.RunSpec(index=0, label="nominal", overrides={}, out_dir=str(out))
+    first = campaign.execute(str(mc_scenario()), spec, timeout_s=120.0)
+    assert first["ok"], first
+    again = campaign.execute(str(mc_scenario()), spec, timeout_s=120.0)   # a run folder: reused
+    assert again["ok"] and again["metrics"] == first["metrics"], again
+    # an attempt that cannot start writes no summary: not the previous one's verdict
+    broken = campaign.execute(str(tmp_path / "missing.toml"), spec, timeout_s=120.0)
+    assert not broken["ok"] and broken["metrics"] == {}, broken
+    assert json.loads((out / "summary.json").read_text())["completed"] is True  # still there
+
+
 def test_relative_out_is_absolute_before_it_reaches_the_workers(tmp_path, monkeypatch, mc_scenario):
     monkeypatch.chdir(tmp_path)
     from proxops.master import campaign_report, scenario
