@@ -14,7 +14,9 @@ import pytest
 
 import foreign
 from proxops.units.common import arm_model
-from proxops.units.common.spacecraft import SC2
+from proxops.units.common.tests.scenario_data import loop_case
+
+SC2 = loop_case("sc2")   # the arm of scenarios/sc2_leo.toml
 
 PROXOPS = [sys.executable, "-m", "proxops.master.cli"]
 
