@@ -54,19 +54,28 @@ INPUTS = [(p.name, p.size, p.unit) for p in find_contract("control").inputs
           if p.type == "Real" and p.name not in IGNORED_INPUTS]
 # set by the C glue from the phase input: 1 post-capture (phase B), else 0
 STATE = [("post_capture", 1, "1")]
-# (name, size, unit, SC2 default, description)
+# (name, size, unit, start value, description). The spacecraft's values are the
+# scenario's: a law swapped into the control slot gets the system's values it
+# has a parameter for (scenarios/base/capture.toml, [instance.control]); their
+# start values are placeholders, not a spacecraft (unit mass and inertias, 1 m
+# segments, identity mount), so that the FMU runs standalone.
 PARAMETERS = [
-    ("m_C_kg", 1, "kg", [372.0], "nominal bus mass (Table 4)"),
-    ("J_C_diag", 3, "kg.m2", [200.0, 200.0, 140.0], "nominal bus principal inertia (Table 4)"),
-    ("arm_lengths_m", 5, "m", [0.19, 0.8, 0.8, 0.21, 0.16], "li, l1, l2, lf, lo (Table 4)"),
-    ("r_A0_C", 3, "m", [0.65, 0.0, 0.0], "arm mount point in C"),
-    ("q_C_A0", 4, "1", [0.7071067811865476, 0.0, 0.7071067811865476, 0.0], "arm mount attitude"),
+    ("m_C_kg", 1, "kg", [1.0], "nominal bus mass (system.chaser.m_kg)"),
+    ("I_C_C", 6, "kg.m2", [1.0, 1.0, 1.0, 0.0, 0.0, 0.0],
+     "nominal bus inertia [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (system.chaser.I_C_C); the law uses its diagonal"),
+    ("arm_lengths_m", 5, "m", [1.0] * 5, "li, l1, l2, lf, lo (system.arm.lengths_m)"),
+    ("r_A0_C", 3, "m", [0.0, 0.0, 0.0], "arm mount point in C (system.arm.r_A0_C)"),
+    ("q_C_A0", 4, "1", [1.0, 0.0, 0.0, 0.0], "arm mount attitude (system.arm.q_C_A0)"),
     ("kp_pos", 3, "1/s2", [0.05, 0.05, 0.05], "bus position stiffness per unit mass"),
     ("kd_pos", 3, "1/s", [0.24, 0.24, 0.24], "bus position damping per unit mass"),
     ("kp_att", 3, "1/s2", [0.04, 0.04, 0.04], "bus attitude stiffness per unit inertia"),
     ("kd_att", 3, "1/s", [0.33, 0.33, 0.33], "bus attitude damping per unit inertia"),
+    # The constant joint inertias are derived from a spacecraft at its start pose
+    # (the tests compute them from a scenario: units/common/tests/scenario_data.py);
+    # the start values are SC2's, so that `--replace control=control_decoupled`
+    # in an SC2 scenario works without them (a replacement gets no tuning).
     ("joint_inertia", 7, "kg.m2", [2.219, 4.164, 1.606, 4.856, 0.1849, 0.1971, 0.0025],
-     "constant nominal joint inertias scaling the joint PD (SC2 arm, free base eliminated, start pose)"),
+     "constant nominal joint inertias scaling the joint PD (free base eliminated, start pose; start: SC2)"),
     ("kp_joint_A", 7, "1/s2", [1.94, 1.93, 1.93, 1.94, 2.66, 2.12, 39.0],
      "phase A joint stiffness per unit inertia (Table 6 values reused)"),
     ("kd_joint_A", 7, "1/s", [2.15, 2.20, 2.21, 2.29, 3.32, 2.60, 7.58],
@@ -75,7 +84,7 @@ PARAMETERS = [
     ("kp_att_B", 3, "1/s2", [0.0, 0.0, 0.0], "phase B bus attitude stiffness per unit inertia"),
     ("kd_att_B", 3, "1/s", [0.02, 0.02, 0.04], "phase B bus rate damping per unit inertia"),
     ("joint_inertia_B", 7, "kg.m2", [46.24, 65.41, 59.16, 119.2, 48.0, 42.03, 44.94],
-     "constant nominal joint inertias post-capture (SC2 stack, free base eliminated, start pose)"),
+     "constant nominal joint inertias post-capture (the stack, free base eliminated, start pose; start: SC2)"),
     # Table 9's gains, made for the combined law, destabilise this one (the
     # stack's joint coupling it ignores). Tuned by hand on the SC2 scenario
     # (C plant with slosh and flexible panels, ideal twins): kp 0.1 1/s2 and
@@ -83,7 +92,8 @@ PARAMETERS = [
     # within 60 s, kp 1/kd 4 diverges even on the rigid loop.
     ("kp_joint_B", 7, "1/s2", [0.1] * 7, "phase B joint stiffness per unit inertia"),
     ("kd_joint_B", 7, "1/s", [0.3] * 7, "phase B joint damping per unit inertia"),
-    ("rw_torque_limit_Nm", 1, "N.m", [0.05], "per-axis wheel torque before the thrusters take the rest"),
+    ("rw_torque_limit_Nm", 1, "N.m", [0.0],
+     "per-axis wheel torque before the thrusters take the rest (system.wheels.torque_max_Nm)"),
 ]
 JOINT_AXES = "zyzyzyz"
 OUTPUTS = [
@@ -191,7 +201,7 @@ def build_function() -> ca.Function:
     w_d_C = qrot(q_C_Cd, U["w_CO_C_ref"])
     kp_att = ca.if_else(post, P["kp_att_B"], P["kp_att"])
     kd_att = ca.if_else(post, P["kd_att_B"], P["kd_att"])
-    M_C = P["J_C_diag"] * (2 * kp_att * q_C_Cd[0] * q_C_Cd[1:4] + kd_att * (w_d_C - w_C)
+    M_C = P["I_C_C"][0:3] * (2 * kp_att * q_C_Cd[0] * q_C_Cd[1:4] + kd_att * (w_d_C - w_C)
                            + qrot(q_C_Cd, U["dw_CO_C_ref"]))
 
     # bus position (phase A only: F = 0 post-capture)

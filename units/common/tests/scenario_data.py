@@ -90,7 +90,7 @@ def joint_inertias(name: str, stacked: bool) -> np.ndarray:
 
 def decoupled_parameters(name: str) -> dict:
     """The decoupled law's parameters for a scenario: the system's values the
-    scenario gives the control instance, the diagonal of the bus inertia, the
+    scenario gives the control instance (what ``--replace`` gives it), the
     combined law's phase-A gains, and the constant joint inertias of
     :func:`joint_inertias`.
 
@@ -105,7 +105,6 @@ def decoupled_parameters(name: str) -> dict:
     # what a replacement gets: the system's values, never the combined law's tuning
     system_values = _composed(name)["instance"]["control"]["parameters"]
     out = {k: v for k, v in system_values.items() if k in names}
-    out["J_C_diag"] = ctl["I_C_C"][:3]
     out.update({g: ctl[f"{g}_A"] for g in ("kp_pos", "kd_pos", "kp_att", "kd_att")})
     out.update({g: ctl[g] for g in ("kp_joint_A", "kd_joint_A")})
     free = joint_inertias(name, stacked=False)

@@ -86,8 +86,8 @@ static int check_parameters(cfmu_t *g) {
         return 1;
     }
     for (int k = 0; k < 3; ++k)
-        if (!(r[OFF_J_C_diag + k] > 0)) {
-            cfmu_logf(g, CFMU_ERROR, "parameter J_C_diag[%d] = %g must be > 0", k + 1, r[OFF_J_C_diag + k]);
+        if (!(r[OFF_I_C_C + k] > 0)) {   /* the law uses the diagonal */
+            cfmu_logf(g, CFMU_ERROR, "parameter I_C_C[%d] = %g must be > 0", k + 1, r[OFF_I_C_C + k]);
             return 1;
         }
     return 0;
