@@ -18,6 +18,14 @@
 #include <stddef.h>
 #include "config.h"
 
+/* Everything below stays inside the FMU's library: two FMUs on this glue loaded
+ * in one process must never bind each other's cfmu_* / model_* (only the FMI
+ * functions, declared FMI2_Export / FMI3_Export by the standard's headers, are
+ * exported), whatever flags the library was compiled with. */
+#if defined(__GNUC__)
+#pragma GCC visibility push(hidden)
+#endif
+
 enum { CFMU_OK = 0, CFMU_WARNING = 1, CFMU_DISCARD = 2, CFMU_ERROR = 3, CFMU_FATAL = 4 };
 enum { MODE_INSTANTIATED, MODE_INIT, MODE_STEP, MODE_TERMINATED };
 
@@ -77,6 +85,10 @@ int model_get_states(cfmu_t *g, double *x);
 int model_set_states(cfmu_t *g, const double *x);
 int model_derivatives(cfmu_t *g, double *dx);
 void model_set_time(cfmu_t *g, double t);
+#endif
+
+#if defined(__GNUC__)
+#pragma GCC visibility pop
 #endif
 
 #endif
