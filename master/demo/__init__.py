@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import hashlib
 from pathlib import Path
-from xml.sax.saxutils import escape
 
-from proxops.contract import cfmu, si
+from proxops.contract import cfmu
+from proxops.contract.cfmu import model_description as md
 
 HERE = Path(__file__).resolve().parent
 MODEL_FILES = ("config.h", "model.c")   # the demo's side of the shared FMI glue
@@ -39,101 +39,40 @@ def _guid(model, unit, fmi, interfaces):
     return "{" + f"{h[:8]}-{h[8:12]}-{h[12:16]}-{h[16:20]}-{h[20:32]}" + "}"
 
 
-def _unit_defs(units):
-    def base(u):
-        return " ".join(f'{k}="{v}"' for k, v in si.base_unit_attributes(u).items())
-    body = "".join(f'<Unit name="{u}"><BaseUnit {base(u)}/></Unit>' for u in sorted(units))
-    return f"<UnitDefinitions>{body}</UnitDefinitions>"
-
-
 def model_description(model, unit, fmi, interfaces, identifier, variable_step=True):
-    io_unit = unit
-    rows = []
+    """(guid, modelDescription.xml text) of one demo FMU; ``unit``: of u, y, x0 and x."""
+    variables = []
     for name, vr, caus, var, start, u, desc in _VARIABLES:
-        u = io_unit if name in ("u", "y", "x0") and io_unit else u
-        rows.append((name, vr, caus, var, start, u, desc))
+        u = unit if name in ("u", "y", "x0") and unit else u
+        variables.append(md.Variable(name, vr, causality=caus, variability=var, unit=u,
+                                     start=(start,) if start is not None else None, description=desc))
     me = "me" in interfaces
     if me:
-        rows += [(_STATE[0], 8, "local", "continuous", 1.0, io_unit, "state"),
-                 (_DER[0], 9, "local", "continuous", None, None, "derivative of x")]
-    units = {r[5] for r in rows if r[5]}
+        variables += [md.Variable(_STATE[0], _STATE[1], variability="continuous", initial="exact", unit=unit,
+                                  start=(1.0,), description=_STATE[6]),
+                      md.Variable(_DER[0], _DER[1], variability="continuous", initial="calculated",
+                                  derivative=_STATE[0], description=_DER[6])]
+    if fmi != "2.0":
+        variables.insert(0, md.Variable("time", 1000, causality="independent", unit="s",
+                                        description="simulation time"))
     guid = _guid(model, unit, fmi, interfaces)
-    feedthrough = model == "gain"
-    md = (_md2 if fmi == "2.0" else _md3)(rows, units, guid, identifier, interfaces, feedthrough, model)
-    if not variable_step:
-        md = md.replace('canHandleVariableCommunicationStepSize="true"',
-                        'canHandleVariableCommunicationStepSize="false"')
-    return guid, md
-
-
-def _md2(rows, units, guid, ident, interfaces, feedthrough, model):
-    vars_xml, index = [], {}
-    for k, (name, vr, caus, var, start, unit, desc) in enumerate(rows, start=1):
-        index[name] = k
-        init = ""
-        if caus == "output":
-            init = ' initial="calculated"' if False else ""
-        attrs = f'unit="{unit}"' if unit else ""
-        start_attr = f' start="{start!r}"' if start is not None else ""
-        extra = ' derivative="%d"' % index["x"] if name == "der(x)" else ""
-        if caus == "local" and name == "x":
-            init = ' initial="exact"'
-        elif caus == "local":
-            init = ' initial="calculated"'
-        vars_xml.append(f'<ScalarVariable name="{escape(name)}" valueReference="{vr}" '
-                        f'causality="{caus}" variability="{var}"{init} description="{escape(desc)}">'
-                        f'<Real {attrs}{start_attr}{extra}/></ScalarVariable>')
-    deps_y = str(index["u"]) if feedthrough else ""
-    outputs = (f'<Unknown index="{index["y"]}" dependencies="{deps_y}"/>'
-               f'<Unknown index="{index["t_local"]}" dependencies=""/>')
-    derivs = f'<Derivatives><Unknown index="{index["der(x)"]}"/></Derivatives>' if "me" in interfaces else ""
-    init_unknowns = outputs + (f'<Unknown index="{index["der(x)"]}"/>' if "me" in interfaces else "")
-    cs = (f'<CoSimulation modelIdentifier="{ident}" canHandleVariableCommunicationStepSize="true" '
-          f'canGetAndSetFMUstate="true" canSerializeFMUstate="true"/>') if "cs" in interfaces else ""
-    me = (f'<ModelExchange modelIdentifier="{ident}" canGetAndSetFMUstate="true" '
-          f'canSerializeFMUstate="true"/>') if "me" in interfaces else ""
-    nstates = ' numberOfEventIndicators="0"'
-    return (f'<?xml version="1.0" encoding="UTF-8"?>\n<fmiModelDescription fmiVersion="2.0" '
-            f'modelName="demo_{model}" guid="{guid}" generationTool="proxops demo" '
-            f'variableNamingConvention="structured"{nstates} description="demo {model} model">'
-            f'{me}{cs}{_unit_defs(units)}<DefaultExperiment startTime="0" stopTime="10" stepSize="0.1"/>'
-            f'<ModelVariables>{"".join(vars_xml)}</ModelVariables><ModelStructure>'
-            f'<Outputs>{outputs}</Outputs>{derivs}<InitialUnknowns>{init_unknowns}</InitialUnknowns>'
-            f'</ModelStructure></fmiModelDescription>\n')
-
-
-def _md3(rows, units, guid, ident, interfaces, feedthrough, model):
-    vars_xml = ['<Float64 name="time" valueReference="1000" causality="independent" '
-                'variability="continuous" unit="s" description="simulation time"/>']
-    for name, vr, caus, var, start, unit, desc in rows:
-        attrs = f' unit="{unit}"' if unit else ""
-        start_attr = f' start="{start!r}"' if start is not None else ""
-        init = ""
-        if name == "x":
-            init = ' initial="exact"'
-        elif caus == "local":
-            init = ' initial="calculated"'
-        extra = ' derivative="8"' if name == "der(x)" else ""
-        vars_xml.append(f'<Float64 name="{escape(name)}" valueReference="{vr}" causality="{caus}" '
-                        f'variability="{var}"{init}{attrs}{start_attr}{extra} '
-                        f'description="{escape(desc)}"/>')
-    deps_y = ' dependencies="2"' if feedthrough else ' dependencies=""'
-    structure = f'<Output valueReference="3"{deps_y}/><Output valueReference="4" dependencies=""/>'
-    if "me" in interfaces:
-        structure += '<ContinuousStateDerivative valueReference="9"/>'
-    structure += f'<InitialUnknown valueReference="3"{deps_y}/><InitialUnknown valueReference="4" dependencies=""/>'
-    if "me" in interfaces:
-        structure += '<InitialUnknown valueReference="9"/>'
-    cs = (f'<CoSimulation modelIdentifier="{ident}" canHandleVariableCommunicationStepSize="true" '
-          f'canGetAndSetFMUState="true" canSerializeFMUState="true"/>') if "cs" in interfaces else ""
-    me = (f'<ModelExchange modelIdentifier="{ident}" canGetAndSetFMUState="true" '
-          f'canSerializeFMUState="true"/>') if "me" in interfaces else ""
-    return (f'<?xml version="1.0" encoding="UTF-8"?>\n<fmiModelDescription fmiVersion="3.0" '
-            f'modelName="demo_{model}" instantiationToken="{guid}" generationTool="proxops demo" '
-            f'variableNamingConvention="structured" description="demo {model} model">'
-            f'{me}{cs}{_unit_defs(units)}<DefaultExperiment startTime="0" stopTime="10" stepSize="0.1"/>'
-            f'<ModelVariables>{"".join(vars_xml)}</ModelVariables><ModelStructure>{structure}'
-            f'</ModelStructure></fmiModelDescription>\n')
+    outputs = [md.Unknown("y", ("u",) if model == "gain" else ()), md.Unknown("t_local", ())]
+    derivatives = [md.Unknown(_DER[0])] if me else []
+    state = "FMUstate" if fmi == "2.0" else "FMUState"
+    kinds = {}
+    if me:
+        kinds["ModelExchange"] = {"modelIdentifier": identifier, f"canGetAndSet{state}": "true",
+                                  f"canSerialize{state}": "true"}
+    if "cs" in interfaces:
+        kinds["CoSimulation"] = {"modelIdentifier": identifier,
+                                 "canHandleVariableCommunicationStepSize": "true" if variable_step else "false",
+                                 f"canGetAndSet{state}": "true", f"canSerialize{state}": "true"}
+    text = md.write(2 if fmi == "2.0" else 3, model_name=f"demo_{model}", token=guid, variables=variables,
+                    interfaces=kinds, description=f"demo {model} model", generation_tool="proxops demo",
+                    default_experiment={"startTime": "0", "stopTime": "10", "stepSize": "0.1"},
+                    outputs=outputs, derivatives=derivatives, initial_unknowns=outputs + derivatives,
+                    event_indicators=0)
+    return guid, text
 
 
 def build(model="decay", fmi="2.0", unit=None, interfaces=("cs",), out_dir=None, name=None,
@@ -148,15 +87,15 @@ def build(model="decay", fmi="2.0", unit=None, interfaces=("cs",), out_dir=None,
     out_dir.mkdir(parents=True, exist_ok=True)
     target = out_dir / f"{name}.fmu"
     ident = name
-    guid, md = model_description(model, unit, "2.0" if tag == "fmi2" else "3.0", interfaces, ident,
+    guid, text = model_description(model, unit, "2.0" if tag == "fmi2" else "3.0", interfaces, ident,
                                  variable_step)
     sources = [HERE / "model.c", *cfmu.glue_sources(tag[-1])]
     shipped = [HERE / f for f in MODEL_FILES] + cfmu.glue_sources(tag[-1]) + list(cfmu.GLUE_HEADERS)
-    stamp = cfmu.digest(md, *shipped)
+    stamp = cfmu.digest(text, *shipped)
     stamp_file = out_dir / ".stamps" / f"{name}.sha1"
     if not force and cfmu.up_to_date(stamp_file, stamp, [target]):
         return target
-    cfmu.build_fmu(target, md, identifier=ident, fmi_version=tag[-1], sources=sources,
+    cfmu.build_fmu(target, text, identifier=ident, fmi_version=tag[-1], sources=sources,
                    include_dirs=[HERE, cfmu.GLUE_DIR],
                    defines=[f'DEMO_GUID="{guid}"', f"DEMO_GAIN={1 if model == 'gain' else 0}"],
                    cflags=("-shared", "-fPIC", "-O2", "-std=c11", "-Wall", "-Wextra"),

@@ -13,9 +13,9 @@ import shutil
 import tempfile
 import uuid
 from pathlib import Path
-from xml.sax.saxutils import escape
 
-from proxops.contract import cfmu, si
+from proxops.contract import cfmu
+from proxops.contract.cfmu import model_description as md
 from proxops.units.common.contract import find_contract
 
 from . import law
@@ -25,20 +25,8 @@ MODEL_ID = "control_decoupled"
 FMU_NAME = f"{MODEL_ID}.fmu"
 DEFAULT_STEP_S = 0.02
 CFLAGS = ("-shared", "-fPIC", "-O2", "-std=c11", "-Wall", "-Wno-unused-function", "-fvisibility=hidden")
-
-
 # the C files of the FMU: the model's side, the CasADi law, the shared FMI 3.0 glue
 C_SOURCES = ("model.c", "decoupled_gen.c", "cfmu_glue.c", "cfmu_fmi3.c")
-BUILD_DESCRIPTION = f"""<?xml version="1.0" encoding="UTF-8"?>
-<fmiBuildDescription fmiVersion="3.0">
-  <BuildConfiguration modelIdentifier="{MODEL_ID}">
-    <SourceFileSet language="C99">
-{chr(10).join(f'      <SourceFile name="{name}"/>' for name in C_SOURCES)}
-    </SourceFileSet>
-    <Library name="m"/>
-  </BuildConfiguration>
-</fmiBuildDescription>
-"""
 
 
 def _variables():
@@ -96,59 +84,30 @@ def layout_header(rows) -> str:
     return "\n".join(lines)
 
 
-def _unit_definitions(rows) -> str:
-    units = sorted({r[4] for r in rows if r[4]})
-    out = ["  <UnitDefinitions>"]
-    for u in units:
-        attrs = " ".join(f'{k}="{v}"' for k, v in si.base_unit_attributes(u).items())
-        out.append(f'    <Unit name="{escape(u)}"><BaseUnit {attrs}/></Unit>')
-    out.append("  </UnitDefinitions>")
-    return "\n".join(out)
-
-
 def model_description(rows, token: str) -> str:
-    out = ['<?xml version="1.0" encoding="UTF-8"?>',
-           f'<fmiModelDescription fmiVersion="3.0" modelName="{MODEL_ID}" '
-           f'instantiationToken="{token}" generationTool="proxops (CasADi law + C glue)" '
-           'variableNamingConvention="structured" '
-           'description="Decoupled baseline law: independent bus position/attitude PD and '
-           'constant-inertia joint PD about the guidance references">',
-           f'  <CoSimulation modelIdentifier="{MODEL_ID}" canHandleVariableCommunicationStepSize="true" '
-           'canGetAndSetFMUState="true" canSerializeFMUState="true" hasEventMode="false" '
-           'providesIntermediateUpdate="false"/>',
-           _unit_definitions(rows),
-           f'  <DefaultExperiment stepSize="{DEFAULT_STEP_S}"/>',
-           "  <ModelVariables>",
-           '    <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>']
+    variables = [md.Variable("time", 0, causality="independent")]
     for name, vr, caus, size, unit, start, desc, kind in rows:
-        attrs = [f'name="{name}"', f'valueReference="{vr}"', f'causality="{caus}"']
-        if caus == "input":
-            attrs.append('variability="continuous"')
-        elif caus == "parameter":
-            attrs.append('variability="fixed"')
-        else:
-            attrs += ['variability="discrete"', 'initial="calculated"']
-        if unit:
-            attrs.append(f'unit="{escape(unit)}"')
-        if start is not None:
-            attrs.append(f'start="{" ".join(repr(float(v)) for v in start)}"')
-        attrs.append(f'description="{escape(desc)}"')
-        dim = f'<Dimension start="{size}"/>' if size > 1 else ""
-        out.append(f'    <Float64 {" ".join(attrs)}>{dim}</Float64>' if dim
-                   else f'    <Float64 {" ".join(attrs)}/>')
-    out.append(f'    <Int32 name="phase" valueReference="{PHASE_VR}" causality="input" '
-               f'variability="discrete" start="0" description="{escape(_phase_description())}"/>')
-    out.append("  </ModelVariables>")
-    out.append("  <ModelStructure>")
-    output_vrs = [r[1] for r in rows if r[2] == "output"]
+        variability = {"input": "continuous", "parameter": "fixed"}.get(caus, "discrete")
+        variables.append(md.Variable(name, vr, causality=caus, variability=variability,
+                                     initial="calculated" if caus == "output" else None, unit=unit,
+                                     start=tuple(start) if start is not None else None, size=size,
+                                     description=desc))
+    variables.append(md.Variable("phase", PHASE_VR, "Integer", "input", "discrete", start=(0,),
+                                 description=_phase_description()))
     # Outputs change only in doStep (no direct feedthrough); at initialisation
     # they are computed from all inputs and parameters (no dependencies list).
-    for vr in output_vrs:
-        out.append(f'    <Output valueReference="{vr}" dependencies=""/>')
-    for vr in output_vrs:
-        out.append(f'    <InitialUnknown valueReference="{vr}"/>')
-    out += ["  </ModelStructure>", "</fmiModelDescription>", ""]
-    return "\n".join(out)
+    outputs = [r[0] for r in rows if r[2] == "output"]
+    return md.write(3, model_name=MODEL_ID, token=token, variables=variables,
+                    interfaces={"CoSimulation": {
+                        "modelIdentifier": MODEL_ID, "canHandleVariableCommunicationStepSize": "true",
+                        "canGetAndSetFMUState": "true", "canSerializeFMUState": "true",
+                        "hasEventMode": "false", "providesIntermediateUpdate": "false"}},
+                    description="Decoupled baseline law: independent bus position/attitude PD and "
+                                "constant-inertia joint PD about the guidance references",
+                    generation_tool="proxops (CasADi law + C glue)",
+                    default_experiment={"stepSize": str(DEFAULT_STEP_S)},
+                    outputs=[md.Unknown(n, ()) for n in outputs],
+                    initial_unknowns=[md.Unknown(n) for n in outputs])
 
 
 def _sources_digest() -> str:
@@ -176,7 +135,7 @@ def build(out_dir: Path, force: bool = False) -> list[Path]:
         # the FMU's sources/ is flat: the model's files and the shared glue's, side by side
         for f in [*(HERE / "src").glob("*.[ch]"), *cfmu.glue_sources(3), *cfmu.GLUE_HEADERS]:
             shutil.copy(f, src / f.name)
-        (src / "buildDescription.xml").write_text(BUILD_DESCRIPTION)
+        (src / "buildDescription.xml").write_text(md.build_description(MODEL_ID, list(C_SOURCES)))
         cfmu.build_fmu(target, model_description(rows, token), identifier=MODEL_ID, fmi_version=3,
                        sources=[src / name for name in C_SOURCES], include_dirs=[src], cflags=CFLAGS,
                        files={f"sources/{f.name}": f for f in sorted(src.iterdir())})

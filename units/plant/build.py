@@ -17,6 +17,7 @@ from pathlib import Path
 
 from proxops.contract import cfmu
 from proxops.contract.cfmu import BuildError  # noqa: F401  (the pipeline's one error class)
+from proxops.contract.cfmu import model_description as md
 
 HERE = Path(__file__).resolve().parent
 SRC = HERE / "src"
@@ -57,16 +58,16 @@ def _pack(fmu: Path, version: int, library: Path, gen_dir: Path) -> None:
     from . import variables
     ident, sources = FMUS[version], _fmu_sources(version)
     names = [f.name for f in sources]
-    md = (variables.model_description_fmi2(ident, names) if version == 2
-          else variables.model_description_fmi3(ident))
+    text = (variables.model_description_fmi2(ident, names) if version == 2
+            else variables.model_description_fmi3(ident))
     # source distribution: a tool on another platform can compile the FMU
     files = {"documentation/README.md": HERE / "README.md"}
     files.update({f"sources/{f.name}": f for f in sources})
     files.update({f"sources/{h.name}": h for h in [*sorted(SRC.glob("*.h")), *cfmu.GLUE_HEADERS]})
     files["sources/variables.h"] = gen_dir / "variables.h"
     if version == 3:
-        files["sources/buildDescription.xml"] = variables.build_description_fmi3(ident, names)
-    cfmu.pack_fmu(fmu, md, identifier=ident, fmi_version=version, library=library, files=files)
+        files["sources/buildDescription.xml"] = md.build_description(ident, names)
+    cfmu.pack_fmu(fmu, text, identifier=ident, fmi_version=version, library=library, files=files)
 
 
 def build(out_dir: Path, force: bool = False) -> list[Path]:

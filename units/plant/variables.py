@@ -2,8 +2,9 @@
 
 Every FMU variable is listed once here (name, type, causality, size, unit, start,
 description). :func:`c_header`, :func:`model_description_fmi2` and
-:func:`model_description_fmi3` are generated from it at build time, so the two FMI
-versions and the C code cannot drift apart. Parameter defaults come from the SC2
+:func:`model_description_fmi3` are generated from it at build time (the XML by the
+project's one writer, :mod:`proxops.contract.cfmu.model_description`), so the two
+FMI versions and the C code cannot drift apart. Parameter defaults come from the SC2
 preset in :mod:`proxops.units.common.spacecraft` (unit defaults match
 SC2; sources in README.md).
 
@@ -14,11 +15,10 @@ from __future__ import annotations
 
 import uuid
 from dataclasses import dataclass
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from proxops.contract import si
+from proxops.contract.cfmu import model_description as md
 from proxops.units.common import spacecraft as sc
 from proxops.units.plant.slosh import SC1_SLOSH, SC2_SLOSH
 
@@ -288,139 +288,50 @@ def c_header() -> str:
     return "\n".join(out)
 
 
-def _unit_definitions(indent: str) -> list[str]:
-    used = sorted({v.unit for v in VARIABLES if v.unit})
-    out = [f"{indent}<UnitDefinitions>"]
-    for u in used:
-        exps = " ".join(f'{k}="{e}"' for k, e in si.base_unit_attributes(u).items())
-        out.append(f'{indent}  <Unit name="{u}"><BaseUnit {exps}/></Unit>' if exps
-                   else f'{indent}  <Unit name="{u}"><BaseUnit/></Unit>')
-    out.append(f"{indent}</UnitDefinitions>")
+_LOG_CATEGORIES = [("logStatusError", "errors: bad parameters, failed steps"),
+                   ("logStatusWarning", "warnings: unexpected call sequences"),
+                   ("logInfo", "initialisation summary and capture events")]
+_DESCRIPTION = "Chaser + 7-DoF arm + target in relative orbit (proxops plant)"
+_GENERATION_TOOL = "proxops units/plant/variables.py"
+
+
+def _md_variables(fmi3: bool) -> list[md.Variable]:
+    """Every scalar of the table as a modelDescription variable (FMI 3.0: time first)."""
+    out = [md.Variable("time", TIME_VR, causality="independent", unit="s",
+                       description="simulation time")] if fmi3 else []
+    for v, vr0, _ in layout():
+        variability = "fixed" if v.causality == "parameter" else "continuous" if v.type == "Real" else "discrete"
+        for k, name in enumerate(v.scalar_names()):
+            out.append(md.Variable(name, vr0 + k, v.type, v.causality, variability,
+                                   initial="exact" if v.causality == "parameter" else None,
+                                   unit=v.unit, start=(v.start[k],) if v.start is not None else None,
+                                   description=v.description))
     return out
 
 
-def _log_categories(indent: str) -> list[str]:
-    cats = [("logStatusError", "errors: bad parameters, failed steps"),
-            ("logStatusWarning", "warnings: unexpected call sequences"),
-            ("logInfo", "initialisation summary and capture events")]
-    return ([f"{indent}<LogCategories>"]
-            + [f'{indent}  <Category name="{n}" description="{d}"/>' for n, d in cats]
-            + [f"{indent}</LogCategories>"])
-
-
-def _fmt_start(v: Var, k: int, fmi3: bool) -> str:
-    val = v.start[k]
-    if v.type == "Real":
-        return repr(float(val))
-    if v.type == "Boolean":
-        return "true" if val else "false"
-    return str(int(val))
+def _model_description(version: int, model_identifier: str, source_files: list[str] = ()) -> str:
+    variables = _md_variables(version == 3)
+    outputs = [md.Unknown(x.name) for x in variables if x.causality == "output"]
+    state = "FMUstate" if version == 2 else "FMUState"
+    cs = {"modelIdentifier": model_identifier, "canHandleVariableCommunicationStepSize": "true",
+          f"canGetAndSet{state}": "true", f"canSerialize{state}": "true"}
+    cs.update({"canNotUseMemoryManagementFunctions": "true"} if version == 2 else
+              {"hasEventMode": "false", "providesIntermediateUpdate": "false",
+               "canReturnEarlyAfterIntermediateUpdate": "false"})
+    return md.write(version, model_name="proxops_plant", token=GUID, variables=variables,
+                    interfaces={"CoSimulation": cs}, description=_DESCRIPTION,
+                    generation_tool=_GENERATION_TOOL, log_categories=_LOG_CATEGORIES,
+                    default_experiment={"startTime": "0", "stopTime": "10", "stepSize": "0.01"},
+                    source_files=source_files, outputs=outputs, initial_unknowns=outputs,
+                    event_indicators=0)
 
 
 def model_description_fmi2(model_identifier: str, source_files: list[str] | None = None) -> str:
-    rows = layout()
-    out = ['<?xml version="1.0" encoding="UTF-8"?>',
-           '<fmiModelDescription fmiVersion="2.0" modelName="proxops_plant"',
-           f'  guid="{GUID}" generationTool="proxops units/plant/variables.py"',
-           '  description="Chaser + 7-DoF arm + target in relative orbit (proxops plant)"',
-           '  variableNamingConvention="structured" numberOfEventIndicators="0">',
-           f'  <CoSimulation modelIdentifier="{model_identifier}" canHandleVariableCommunicationStepSize="true"',
-           '    canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true"'
-           + ("/>" if not source_files else ">")]
-    if source_files:
-        out += ["    <SourceFiles>"] + [f'      <File name="{f}"/>' for f in source_files]
-        out += ["    </SourceFiles>", "  </CoSimulation>"]
-    out += _unit_definitions("  ")
-    out += _log_categories("  ")
-    out.append('  <DefaultExperiment startTime="0" stopTime="10" stepSize="0.01"/>')
-    out.append("  <ModelVariables>")
-    index, outputs = 0, []
-    for v, vr0, _ in rows:
-        for k, name in enumerate(v.scalar_names()):
-            index += 1
-            attrs = [f"name={quoteattr(name)}", f'valueReference="{vr0 + k}"',
-                     f"description={quoteattr(v.description)}", f'causality="{v.causality}"']
-            if v.causality == "parameter":
-                attrs += ['variability="fixed"', 'initial="exact"']
-            elif v.type == "Real":
-                attrs.append('variability="continuous"')
-            else:
-                attrs.append('variability="discrete"')
-            if v.causality == "output":
-                outputs.append(index)
-            inner = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean"}[v.type]
-            t_attrs = []
-            if v.unit and v.type == "Real":
-                t_attrs.append(f'unit="{v.unit}"')
-            if v.start is not None:
-                t_attrs.append(f'start="{_fmt_start(v, k, False)}"')
-            out.append(f'    <ScalarVariable {" ".join(attrs)}><{inner} {" ".join(t_attrs)}/></ScalarVariable>')
-    out.append("  </ModelVariables>")
-    out.append("  <ModelStructure>")
-    out.append("    <Outputs>")
-    out += [f'      <Unknown index="{i}"/>' for i in outputs]
-    out.append("    </Outputs>")
-    out.append("    <InitialUnknowns>")
-    out += [f'      <Unknown index="{i}"/>' for i in outputs]
-    out.append("    </InitialUnknowns>")
-    out.append("  </ModelStructure>")
-    out.append("</fmiModelDescription>")
-    return "\n".join(out) + "\n"
+    return _model_description(2, model_identifier, source_files or ())
 
 
 def model_description_fmi3(model_identifier: str) -> str:
-    rows = layout()
-    out = ['<?xml version="1.0" encoding="UTF-8"?>',
-           '<fmiModelDescription fmiVersion="3.0" modelName="proxops_plant"',
-           f'  instantiationToken="{GUID}" generationTool="proxops units/plant/variables.py"',
-           '  description="Chaser + 7-DoF arm + target in relative orbit (proxops plant)"',
-           '  variableNamingConvention="structured">',
-           f'  <CoSimulation modelIdentifier="{model_identifier}" canHandleVariableCommunicationStepSize="true"',
-           '    canGetAndSetFMUState="true" canSerializeFMUState="true" hasEventMode="false"',
-           '    providesIntermediateUpdate="false" canReturnEarlyAfterIntermediateUpdate="false"/>']
-    out += _unit_definitions("  ")
-    out += _log_categories("  ")
-    out.append('  <DefaultExperiment startTime="0" stopTime="10" stepSize="0.01"/>')
-    out.append("  <ModelVariables>")
-    out.append('    <Float64 name="time" valueReference="0" causality="independent" variability="continuous"'
-               ' unit="s" description="simulation time"/>')
-    outputs = []
-    for v, vr0, _ in rows:
-        tag = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}[v.type]
-        for k, name in enumerate(v.scalar_names()):
-            attrs = [f"name={quoteattr(name)}", f'valueReference="{vr0 + k}"',
-                     f"description={quoteattr(v.description)}", f'causality="{v.causality}"']
-            if v.causality == "parameter":
-                attrs += ['variability="fixed"', 'initial="exact"']
-            elif v.type == "Real":
-                attrs.append('variability="continuous"')
-            else:
-                attrs.append('variability="discrete"')
-            if v.causality == "output":
-                outputs.append(vr0 + k)
-            if v.unit and v.type == "Real":
-                attrs.append(f'unit="{v.unit}"')
-            if v.start is not None:
-                attrs.append(f'start="{_fmt_start(v, k, True)}"')
-            out.append(f'    <{tag} {" ".join(attrs)}/>')
-    out.append("  </ModelVariables>")
-    out.append("  <ModelStructure>")
-    out += [f'    <Output valueReference="{vr}"/>' for vr in outputs]
-    out += [f'    <InitialUnknown valueReference="{vr}"/>' for vr in outputs]
-    out.append("  </ModelStructure>")
-    out.append("</fmiModelDescription>")
-    return "\n".join(out) + "\n"
-
-
-def build_description_fmi3(model_identifier: str, source_files: list[str]) -> str:
-    """sources/buildDescription.xml of the FMI 3 source distribution."""
-    out = ['<?xml version="1.0" encoding="UTF-8"?>', '<fmiBuildDescription fmiVersion="3.0">',
-           f'  <BuildConfiguration modelIdentifier="{model_identifier}">',
-           '    <SourceFileSet language="C11">']
-    out += [f'      <SourceFile name="{f}"/>' for f in source_files]
-    out += ["    </SourceFileSet>", '    <Library name="m" description="libm (not on Windows)"/>',
-            "  </BuildConfiguration>", "</fmiBuildDescription>"]
-    return "\n".join(out) + "\n"
+    return _model_description(3, model_identifier)
 
 
 def value_references() -> dict[str, int]:

@@ -1,0 +1,154 @@
+"""The one modelDescription writer of the project's C FMUs (lxml), FMI 2.0 and 3.0.
+
+A model lists its variables once (:class:`Variable`) and its model structure by
+variable names (:class:`Unknown`); :func:`write` gives the modelDescription.xml
+text for either FMI version: FMI 2.0 ``ScalarVariable``s with 1-based indices in
+``ModelStructure``, FMI 3.0 typed variables (``Float64``, ``Int32``,
+``Boolean``; arrays with a ``<Dimension>``) with value references. Units get their
+``<BaseUnit>`` from the SI table (:mod:`proxops.contract.si`). The Python units
+go through pythonfmu's own writer (completed by ``units/common/fmu_slave.py``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from lxml import etree
+
+from proxops.contract import si
+
+_FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
+
+
+@dataclass(frozen=True)
+class Variable:
+    name: str
+    vr: int
+    type: str = "Real"             # Real | Integer | Boolean
+    causality: str = "local"
+    variability: str = "continuous"
+    initial: str | None = None
+    unit: str | None = None
+    start: tuple | None = None     # size values (None: no start attribute)
+    size: int = 1                  # > 1: an FMI 3.0 array
+    description: str | None = None
+    derivative: str | None = None  # the name of the state this is the derivative of
+
+
+@dataclass(frozen=True)
+class Unknown:
+    """An entry of ModelStructure; dependencies None leaves the attribute out."""
+    name: str
+    dependencies: tuple[str, ...] | None = None
+    kinds: tuple[str, ...] | None = None
+
+
+def _value(v: Variable, x) -> str:
+    if v.type == "Real":
+        return repr(float(x))
+    if v.type == "Boolean":
+        return "true" if x else "false"
+    return str(int(x))
+
+
+def _attrs(pairs) -> dict[str, str]:
+    return {k: v for k, v in pairs if v is not None}
+
+
+def _unit_definitions(root, variables):
+    units = sorted({v.unit for v in variables if v.unit})
+    if not units:
+        return
+    defs = etree.SubElement(root, "UnitDefinitions")
+    for unit in units:
+        etree.SubElement(etree.SubElement(defs, "Unit", name=unit), "BaseUnit", si.base_unit_attributes(unit))
+
+
+def _variable_fmi2(parent, v: Variable, index: dict[str, int]):
+    if v.size != 1:
+        raise ValueError(f"variable {v.name!r}: FMI 2.0 has no arrays (give its scalars)")
+    sv = etree.SubElement(parent, "ScalarVariable", _attrs([
+        ("name", v.name), ("valueReference", str(v.vr)), ("description", v.description),
+        ("causality", v.causality), ("variability", v.variability), ("initial", v.initial)]))
+    etree.SubElement(sv, v.type, _attrs([
+        ("unit", v.unit if v.type == "Real" else None),
+        ("start", _value(v, v.start[0]) if v.start is not None else None),
+        ("derivative", str(index[v.derivative]) if v.derivative else None)]))
+
+
+def _variable_fmi3(parent, v: Variable, vr_of: dict[str, int]):
+    el = etree.SubElement(parent, _FMI3_TYPE[v.type], _attrs([
+        ("name", v.name), ("valueReference", str(v.vr)), ("description", v.description),
+        ("causality", v.causality), ("variability", v.variability), ("initial", v.initial),
+        ("unit", v.unit if v.type == "Real" else None),
+        ("start", " ".join(_value(v, x) for x in v.start) if v.start is not None else None),
+        ("derivative", str(vr_of[v.derivative]) if v.derivative else None)]))
+    if v.size > 1:
+        etree.SubElement(el, "Dimension", start=str(v.size))
+
+
+def _unknown(parent, tag: str, u: Unknown, ref: dict[str, int], key: str):
+    etree.SubElement(parent, tag, _attrs([
+        (key, str(ref[u.name])),
+        ("dependencies", " ".join(str(ref[d]) for d in u.dependencies) if u.dependencies is not None else None),
+        ("dependenciesKind", " ".join(u.kinds) if u.kinds else None)]))
+
+
+def write(fmi_version: int, *, model_name: str, token: str, variables: list[Variable],
+          interfaces: dict[str, dict[str, str]], description: str | None = None,
+          generation_tool: str | None = None, default_experiment: dict[str, str] | None = None,
+          log_categories: list[tuple[str, str]] = (), source_files: list[str] = (),
+          outputs: list[Unknown] = (), derivatives: list[Unknown] = (),
+          initial_unknowns: list[Unknown] = (), event_indicators: int | None = None) -> str:
+    """modelDescription.xml of one FMU. ``interfaces``: ``{"CoSimulation": {attr: value}}``
+    and/or ``"ModelExchange"``, in the order to write them; ``source_files`` (FMI 2.0)
+    go into the CoSimulation element."""
+    fmi2 = int(fmi_version) == 2
+    root = etree.Element("fmiModelDescription", _attrs([
+        ("fmiVersion", "2.0" if fmi2 else "3.0"), ("modelName", model_name),
+        ("guid" if fmi2 else "instantiationToken", token), ("description", description),
+        ("generationTool", generation_tool), ("variableNamingConvention", "structured"),
+        ("numberOfEventIndicators", str(event_indicators) if fmi2 and event_indicators is not None else None)]))
+    for tag, attrs in interfaces.items():
+        el = etree.SubElement(root, tag, attrs)
+        if fmi2 and tag == "CoSimulation" and source_files:
+            files = etree.SubElement(el, "SourceFiles")
+            for name in source_files:
+                etree.SubElement(files, "File", name=name)
+    _unit_definitions(root, variables)
+    if log_categories:
+        cats = etree.SubElement(root, "LogCategories")
+        for name, text in log_categories:
+            etree.SubElement(cats, "Category", name=name, description=text)
+    if default_experiment:
+        etree.SubElement(root, "DefaultExperiment", default_experiment)
+    mv = etree.SubElement(root, "ModelVariables")
+    index = {v.name: k for k, v in enumerate(variables, start=1)}
+    vr_of = {v.name: v.vr for v in variables}
+    for v in variables:
+        (_variable_fmi2 if fmi2 else _variable_fmi3)(mv, v, index if fmi2 else vr_of)
+    ms = etree.SubElement(root, "ModelStructure")
+    if fmi2:
+        for tag, unknowns in (("Outputs", outputs), ("Derivatives", derivatives),
+                              ("InitialUnknowns", initial_unknowns)):
+            if unknowns:
+                group = etree.SubElement(ms, tag)
+                for u in unknowns:
+                    _unknown(group, "Unknown", u, index, "index")
+    else:
+        for tag, unknowns in (("Output", outputs), ("ContinuousStateDerivative", derivatives),
+                              ("InitialUnknown", initial_unknowns)):
+            for u in unknowns:
+                _unknown(ms, tag, u, vr_of, "valueReference")
+    text = etree.tostring(root, encoding="unicode", pretty_print=True)
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + text
+
+
+def build_description(model_identifier: str, source_files: list[str]) -> str:
+    """sources/buildDescription.xml of an FMI 3.0 source distribution (C11, libm)."""
+    root = etree.Element("fmiBuildDescription", fmiVersion="3.0")
+    config = etree.SubElement(root, "BuildConfiguration", modelIdentifier=model_identifier)
+    files = etree.SubElement(config, "SourceFileSet", language="C11")
+    for name in source_files:
+        etree.SubElement(files, "SourceFile", name=name)
+    etree.SubElement(config, "Library", name="m", description="libm (not on Windows)")
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + etree.tostring(root, encoding="unicode", pretty_print=True)
