@@ -46,7 +46,10 @@ def test_recover_makes_a_killed_runs_file_indexed(tmp_path, demo_fmus, scenario_
     proc = start(["run", long_run(demo_fmus, scenario_file), "--out", out, "--quiet", "--no-report"])
     wait_for_running(out)
     import time
-    time.sleep(2.0)
+    deadline = time.monotonic() + 120.0   # until more than 100 messages are flushed
+    while len(_log_times_in_file_order_tolerant(out / "run.mcap")) <= 100:
+        assert proc.poll() is None and time.monotonic() < deadline, "no 100 messages flushed"
+        time.sleep(0.05)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     mcap = out / "run.mcap"
