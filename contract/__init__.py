@@ -11,6 +11,11 @@ outside runlog.py, the run-log reader, no numpy): units must never import the
 master, and the master finds the units' contracts through its catalog entry
 point, not by importing them.
 
+Beside the parser, the package holds what both sides share for the same
+reason: ``si.py``, the one SI-unit table, and ``cfmu/``, the build pipeline,
+shared FMI glue (``cfmu/c/``) and modelDescription writer of every C FMU
+(imported only by builds: it needs FMPy, a C compiler and lxml).
+
 Mapping file (TOML), for FMUs whose names differ from the contract's; the same
 file serves ``proxops check --map`` and the scenario's ``--map inst=FILE``::
 
