@@ -4,8 +4,9 @@ from Python on the chaser + arm model, as ratios.
 
     python -m proxops.units.plant.bench [--repeat 5]
 
-Timings are the minimum over repeats (the machine may be shared). The plant's
-own figures run in C loops (no Python per call); the FMU figure goes through
+Timings are CPU time of this process (``time.process_time``, so other load on
+a shared machine does not count), the minimum over repeats. The plant's own
+figures run in C loops (no Python per call); the FMU figure goes through
 FMPy's FMI 2 ``doStep`` as a master would.
 """
 from __future__ import annotations
@@ -20,15 +21,15 @@ import pinocchio as pin
 from proxops.units.common import arm_model as am
 from proxops.units.common import spacecraft as sc
 from proxops.units.plant import build
-from proxops.units.plant.cmodel import BUILD_DIR, ORBIT_STATES, DebugPlant, load_library
+from proxops.units.plant.cmodel import BUILD_DIR, DRIVE_STATES, ORBIT_STATES, DebugPlant, load_library
 
 _dp = ct.POINTER(ct.c_double)
 
 
 def _per_call(fn, n: int) -> float:
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     fn(n)
-    return (time.perf_counter() - t0) / n
+    return (time.process_time() - t0) / n
 
 
 def _round_robin(jobs: dict, repeat: int) -> dict:
@@ -60,7 +61,7 @@ def _plant_jobs(lib, integrator: int, tag: str) -> tuple[dict, DebugPlant]:
     nq, nv, nb = plant.dims()
     x = plant.state()
     q, v = np.ascontiguousarray(x[:nq]), np.ascontiguousarray(x[nq:nq + nv])
-    tau, vdot, xdot = np.zeros(nv), np.zeros(nv), np.zeros(nq + nv + 1 + ORBIT_STATES)
+    tau, vdot, xdot = np.zeros(nv), np.zeros(nv), np.zeros(nq + nv + 1 + ORBIT_STATES + DRIVE_STATES)
     ptr = lambda a: a.ctypes.data_as(_dp)  # noqa: E731
     jobs = {
         f"sub_step_{tag}": (lambda n: lib.dbg_integrate(plant.h, n, 0.001), 1000),
@@ -109,9 +110,14 @@ def main(argv=None) -> dict:
     jobs.update(jobs_bs3)
     jobs.update(jobs_rk4)
     # the nominal scenarios' environment: J2, Sun and Moon, SRP, drag
-    env = DebugPlant(lib, j2=True, third_body=True, srp=True, drag=True)
+    nominal_env = dict(j2=True, third_body=True, srp=True, drag=True)
+    env = DebugPlant(lib, **nominal_env)
     env.initialize()
     jobs["comm_step_env"] = (lambda n: lib.dbg_run(env.h, n, 0.01), 100)
+    # and with the harmonic drives (14 more states, same 1 ms sub-steps)
+    drives = DebugPlant(lib, **nominal_env, drive_model=1)
+    drives.initialize()
+    jobs["comm_step_drives"] = (lambda n: lib.dbg_run(drives.h, n, 0.01), 100)
     t = _round_robin(jobs, args.repeat)
     t["fmu_comm_step"] = fmu_comm_step(args.repeat)
     aba = t["pinocchio_aba"]
@@ -125,6 +131,7 @@ def main(argv=None) -> dict:
             ("outputs (frames, IMU, diagnostics, clearance)", "outputs"),
             ("communication step 10 ms, BS3 (C)", "comm_step_bs3"),
             ("  the same with J2, Sun/Moon, SRP, drag on", "comm_step_env"),
+            ("  and with the harmonic drives (drive_model 1)", "comm_step_drives"),
             ("communication step 10 ms, RK4 (C)", "comm_step_rk4"),
             ("communication step 10 ms, FMU doStep via FMPy", "fmu_comm_step")]
     for label, key in rows:

@@ -22,7 +22,7 @@ from proxops.contract.cfmu import model_description as md
 HERE = Path(__file__).resolve().parent
 SRC = HERE / "src"
 MODEL_SOURCES = ["linalg.c", "spatial.c", "multibody.c", "environment.c", "params.c", "model_build.c",
-                 "dynamics.c", "integrator.c", "capture.c", "contact.c", "outputs.c", "plant.c",
+                 "dynamics.c", "drives.c", "integrator.c", "capture.c", "contact.c", "outputs.c", "plant.c",
                  "access.c"]
 CFLAGS = ["-shared", "-fPIC", "-O3", "-std=c11", "-Wall", "-Wextra", "-Werror=implicit-function-declaration",
           "-fvisibility=hidden", "-fno-math-errno"]

@@ -27,6 +27,8 @@ _VR = variables.value_references()
 _dp = ct.POINTER(ct.c_double)
 #: reference-orbit deviation states after [q, v, W_joint] (ENV_NX in src/environment.h)
 ORBIT_STATES = 6
+#: harmonic-drive states after those, present with drive_model = 1 (DRIVE_NX in src/plant.h)
+DRIVE_STATES = 14
 
 
 def _arr(x) -> np.ndarray:
@@ -124,7 +126,7 @@ class DebugPlant:
     def state(self) -> np.ndarray:
         """[q, v, W_joint] (the reference-orbit deviation that follows is left off)."""
         nq, nv, _ = self.dims()
-        x = np.zeros(nq + nv + 1 + ORBIT_STATES)
+        x = np.zeros(nq + nv + 1 + ORBIT_STATES + DRIVE_STATES)  # room for the largest state
         self.lib.dbg_state(self.h, _ptr(x))
         return x[:nq + nv + 1]
 

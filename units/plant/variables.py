@@ -80,6 +80,18 @@ def _parameters() -> list[Var]:
         P("r_link", a.link_radius_m, "m", "radius of the solid-cylinder links"),
         P("r_A0_C", a.r_A0_C, "m", "arm mount frame A0 origin in C"),
         P("q_C_A0", a.q_C_A0, "1", "arm mount attitude (default z_A0 = +x_C)"),
+        # joint drives (README.md "Joint drives": maxon EC 45 flat 70 W behind a Harmonic Drive CSF-14-100)
+        P("drive_model", 0, None, "0 = ideal joints (tau_q acts on the link); 1 = harmonic drive: tau_q acts on "
+          "a rotor of inertia gear_ratio^2 J_motor, coupled to the link by the gear spring, with friction", "Integer"),
+        P("gear_ratio", [100.0] * 7, "1", "motor turns per joint turn"),
+        P("J_motor", [2.14e-5] * 7, "kg.m2", "motor-shaft inertia: rotor 181 g cm2 + wave generator 33 g cm2"),
+        P("k_gear", [4700.0] * 7, "N.m/rad", "gear torsional stiffness at the output (CSF-14-100 K1, below 2 N m)"),
+        P("c_gear", [3.2] * 7, "N.m.s/rad", "gear torsional damping (assumed: 5 % of critical on sqrt(k_gear/J_r))"),
+        P("tau_coulomb", [0.1] * 7, "N.m", "Coulomb friction, joint side (assumed)"),
+        P("tau_breakaway", [0.15] * 7, "N.m", "breakaway (static) friction, joint side; = tau_coulomb: no Stribeck dip"),
+        P("v_stribeck", [0.005] * 7, "rad/s", "Stribeck velocity, joint side"),
+        P("b_visc", [0.18] * 7, "N.m.s/rad", "viscous friction, joint side (motor no-load torque at no-load speed, x N^2)"),
+        P("v_fric_eps", 1e-3, "rad/s", "friction regularisation: tanh(w / v_fric_eps) replaces sign(w)"),
         # sloshing
         P("slosh_enabled", True, None, "propellant sloshing modes active (else frozen at their rest points)", "Boolean"),
         P("slosh_model", 1, None, "1 = 3-D pendulum hinged at the tank centre, frequency following the bus "
@@ -206,6 +218,9 @@ def _outputs() -> list[Var]:
         O("w_GO_G", 3, "rad/s", "grasping frame rate relative to O, in G"),
         O("q", 7, "rad", "joint angles"),
         O("qd", 7, "rad/s", "joint rates"),
+        O("q_motor", 7, "rad", "motor angles over the gear ratio (= q with ideal joints): a motor-side encoder's reading"),
+        O("qd_motor", 7, "rad/s", "motor rates over the gear ratio (= qd with ideal joints): the back-EMF's rate"),
+        O("tau_gear", 7, "N.m", "torque the gears pass to the links (= tau_q with ideal joints)"),
         O("r_C_I", 3, "m", "chaser centre position in I (absolute orbit in the full field)"),
         O("v_C_I", 3, "m/s", "chaser centre inertial velocity, in I"),
         O("q_I_C", 4, "1", "chaser inertial attitude"),

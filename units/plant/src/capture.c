@@ -45,8 +45,9 @@ static int lock_target(plant_t *p, const mb_kin *pre) {
     }
     chol_solve(H, m->nv, pgen);
     memcpy(v, pgen, sizeof(double) * (size_t)m->nv);
-    /* W_joint and the reference orbit carry over */
-    memcpy(p->x + m->nq + m->nv, x_old + old.nq + old.nv, sizeof(double) * (1 + ENV_NX));
+    /* W_joint, the reference orbit and the drives (rotors keep their motion:
+     * the gear springs take up the link's jump) carry over */
+    memcpy(p->x + m->nq + m->nv, x_old + old.nq + old.nv, sizeof(double) * (size_t)(1 + ENV_NX + plant_drive_nx(p)));
     return 0;
 }
 

@@ -156,13 +156,15 @@ int plant_derivatives(plant_t *p, double t, const double *x, double *xdot, plant
     environment_wrenches(p, kin, &aux->of, f);
     actuator_wrench(p, kin, f[p->k.bus]);
     if (p->I[I_target_hold] && !p->captured) target_hold(p, kin, &aux->of, f[p->k.target]);
-    double tau[MB_MAXV] = {0};
-    double power = 0.0;
+    double tau[MB_MAXV] = {0}, qj[7], qdj[7], tau_j[7];
     for (int j = 0; j < 7; j++) {
         const mb_body *b = &m->b[p->k.link[j]];
-        tau[b->iv] = p->R[R_tau_q + j];
-        power += p->R[R_tau_q + j] * v[b->iv];
+        qj[j] = q[b->iq];
+        qdj[j] = v[b->iv];
     }
+    const int id = plant_ix_drive(p);
+    const double power = plant_drive_forces(p, qj, qdj, x + id, tau_j, xdot + id);
+    for (int j = 0; j < 7; j++) tau[m->b[p->k.link[j]].iv] = tau_j[j];
     for (int i = 0; i < m->nb; i++) {
         const mb_body *b = &m->b[i];
         if (b->type == MB_BALL) {

@@ -201,7 +201,7 @@ int plant_build_tree(plant_t *p, int stacked) {
         plant_error(p, "internal: multibody tree too large or malformed");
         return -1;
     }
-    p->nx = p->mb.nq + p->mb.nv + 1 + ENV_NX;
+    p->nx = p->mb.nq + p->mb.nv + 1 + ENV_NX + plant_drive_nx(p);
     return 0;
 }
 
@@ -280,4 +280,5 @@ void plant_initial_state(plant_t *p) {
         }
     }
     p->x[m->nq + m->nv] = 0.0;  /* W_joint */
+    plant_drive_initial(p, plant_ix_drive(p));
 }

@@ -133,7 +133,9 @@ int plant_outputs(plant_t *p) {
     v3_copy(&R[R_L_tot_I], LN);
     m3_mul_v(&R[R_p_tot_O], T.R_O_I, pN);
     m3_mul_v(&R[R_L_tot_O], T.R_O_I, LN);
-    R[R_E_tot] = mb_kinetic_energy(m, k) + spring_energy(p, q);
+    double qj[7], qdj[7];
+    for (int j = 0; j < 7; j++) { qj[j] = R[R_q + j]; qdj[j] = R[R_qd + j]; }
+    R[R_E_tot] = mb_kinetic_energy(m, k) + spring_energy(p, q) + plant_drive_outputs(p, qj, qdj);
     R[R_W_joint] = p->x[m->nq + m->nv];
 
     double self_clr;

@@ -71,6 +71,24 @@ static int all_finite(plant_t *p) {
 
 #define CHECK(expr) do { if ((expr) != 0) return -1; } while (0)
 
+static int valid_drives(plant_t *p) {
+    if (p->I[I_drive_model] != 0 && p->I[I_drive_model] != 1) {
+        plant_error(p, "parameter drive_model must be 0 (ideal joints) or 1 (harmonic drives), got %d", p->I[I_drive_model]);
+        return -1;
+    }
+    if (p->I[I_drive_model] == 0) return 0;
+    CHECK(positive(p, R_gear_ratio, 7, "gear_ratio"));
+    CHECK(positive(p, R_J_motor, 7, "J_motor"));
+    CHECK(positive(p, R_k_gear, 7, "k_gear"));
+    CHECK(non_negative(p, R_c_gear, 7, "c_gear"));
+    CHECK(non_negative(p, R_tau_coulomb, 7, "tau_coulomb"));
+    CHECK(non_negative(p, R_tau_breakaway, 7, "tau_breakaway"));
+    CHECK(positive(p, R_v_stribeck, 7, "v_stribeck"));
+    CHECK(non_negative(p, R_b_visc, 7, "b_visc"));
+    CHECK(positive(p, R_v_fric_eps, 1, "v_fric_eps"));
+    return 0;
+}
+
 int plant_validate(plant_t *p) {
     double *R = p->R;
     CHECK(all_finite(p));
@@ -83,6 +101,7 @@ int plant_validate(plant_t *p) {
     CHECK(positive(p, R_m_link, 7, "m_link"));
     CHECK(positive(p, R_r_link, 1, "r_link"));
     CHECK(unit_vector(p, R_q_C_A0, 4, "q_C_A0"));
+    CHECK(valid_drives(p));
     if (p->I[I_n_tanks] < 0 || p->I[I_n_tanks] > 2) {
         plant_error(p, "parameter n_tanks must be 0, 1 or 2 (got %d)", p->I[I_n_tanks]);
         return -1;

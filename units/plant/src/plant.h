@@ -8,7 +8,8 @@
 #include "multibody.h"
 #include "environment.h"
 
-#define PLANT_MAX_X (MB_MAXQ + MB_MAXV + 1 + ENV_NX)
+#define DRIVE_NX 14                 /* harmonic drives: rotor angle and rate per joint */
+#define PLANT_MAX_X (MB_MAXQ + MB_MAXV + 1 + ENV_NX + DRIVE_NX)
 #define PLANT_MSG 512
 #define G0_SLOSH 9.80665            /* m/s2: f_slosh is the pendulum frequency at 1 g */
 #define PENDULUM_BOB_INERTIA 1e-4   /* bob inertia / (m L^2), see build_slosh */
@@ -36,7 +37,7 @@ typedef struct {
     double r_T_7[3], R_7_T[9];  /* target pose in body 7, fixed at capture */
     double a_slosh[2];      /* specific force at each pendulum hinge at the step start, m/s2 */
     int nx;
-    double x[PLANT_MAX_X];  /* [q (nq), v (nv), W_joint, reference-orbit deviation (ENV_NX)] */
+    double x[PLANT_MAX_X];  /* [q (nq), v (nv), W_joint, reference-orbit deviation (ENV_NX), drives (0 or DRIVE_NX)] */
     mb_model mb;
     plant_consts k;
     char msg[PLANT_MSG];    /* last error / info message */
@@ -50,6 +51,8 @@ typedef struct {
 
 /* index in x of the reference-orbit state (after q, v and W_joint) */
 static inline int plant_ix_orbit(const plant_t *p) { return p->mb.nq + p->mb.nv + 1; }
+/* index in x of the drive states (after the reference orbit's) */
+static inline int plant_ix_drive(const plant_t *p) { return plant_ix_orbit(p) + ENV_NX; }
 
 void plant_defaults(plant_t *p);
 /* validate parameters, build the model, set the initial state, compute outputs;
@@ -69,6 +72,14 @@ int plant_outputs(plant_t *p);                                    /* outputs.c *
 int plant_slosh_update(plant_t *p);                               /* dynamics.c */
 /* acceleration minus gravity of point r_B of body i, in body axes (after a derivative) */
 void plant_specific_force(const plant_t *p, const plant_aux *aux, int i, const double *r_B, double *f_B); /* dynamics.c */
+/* harmonic drives (drives.c): number of states (0 with ideal joints), joint forces
+ * on the links and the drive derivatives (returns the motors' power), initial
+ * state, outputs (returns the drives' stored energy) */
+int plant_drive_nx(const plant_t *p);
+double plant_drive_forces(const plant_t *p, const double *q_link, const double *qd_link,
+                          const double *xd, double *tau_link, double *xd_dot);
+void plant_drive_initial(plant_t *p, int ix);
+double plant_drive_outputs(plant_t *p, const double *q_link, const double *qd_link);
 int plant_try_capture(plant_t *p);                               /* capture.c */
 /* chaser-target clearance (pair, may be NULL: the two body indices) and the
  * arm's self clearance (may be NULL) */

@@ -1,0 +1,93 @@
+/* Harmonic-drive joints (drive_model = 1): per arm joint a rotor of reflected
+ * inertia J_r = N^2 J_motor (motor rotor + wave generator, J_motor on the motor
+ * shaft) coupled to the link through the gear's torsional spring and damper,
+ * with friction on the rotor. Spong's reduced flexible-joint model (the
+ * rotor's gyroscopic coupling with the carrying link is left out); all drive
+ * quantities are taken at the joint side (motor angle / N):
+ *
+ *   J_r theta'' = tau_q - tau_gear - tau_fric(theta')
+ *   tau_gear    = k_gear (theta - q) + c_gear (theta' - q')   -> acts on the link joint
+ *   tau_fric(w) = (tau_coulomb + (tau_breakaway - tau_coulomb) exp(-(w/v_stribeck)^2))
+ *                 tanh(w / v_fric_eps) + b_visc w
+ *
+ * tau_q is what the drive electronics deliver at the gear output (N kt i, the
+ * joint_motors unit). The states [theta (7), theta' (7)] follow the reference
+ * orbit's in x. drive_model = 0: the joints are ideal torque sources (tau_q
+ * straight onto the link), no states. */
+#include "plant.h"
+
+int plant_drive_nx(const plant_t *p) { return p->I[I_drive_model] == 1 ? 2 * 7 : 0; }
+
+static double reflected_inertia(const plant_t *p, int j) {
+    const double N = p->R[R_gear_ratio + j];
+    return N * N * p->R[R_J_motor + j];
+}
+
+static double friction(const plant_t *p, int j, double w) {
+    const double *R = p->R;
+    const double vs = R[R_v_stribeck + j];
+    const double level = R[R_tau_coulomb + j] + (R[R_tau_breakaway + j] - R[R_tau_coulomb + j]) * exp(-(w / vs) * (w / vs));
+    return level * tanh(w / R[R_v_fric_eps]) + R[R_b_visc + j] * w;
+}
+
+/* gear torque between rotor and link j (joint side) */
+static double gear_torque(const plant_t *p, int j, double q, double qd, double th, double thd) {
+    return p->R[R_k_gear + j] * (th - q) + p->R[R_c_gear + j] * (thd - qd);
+}
+
+/* joint forces on the links (tau_link, indexed by joint) and the drive-state
+ * derivative; returns the motors' power (tau_q times the rotor rate) */
+double plant_drive_forces(const plant_t *p, const double *q_link, const double *qd_link,
+                          const double *xd, double *tau_link, double *xd_dot) {
+    const double *tau_m = &p->R[R_tau_q];
+    if (p->I[I_drive_model] != 1) {
+        double power = 0.0;
+        for (int j = 0; j < 7; j++) {
+            tau_link[j] = tau_m[j];
+            power += tau_m[j] * qd_link[j];
+        }
+        return power;
+    }
+    const double *th = xd, *thd = xd + 7;
+    double power = 0.0;
+    for (int j = 0; j < 7; j++) {
+        const double tg = gear_torque(p, j, q_link[j], qd_link[j], th[j], thd[j]);
+        tau_link[j] = tg;
+        xd_dot[j] = thd[j];
+        xd_dot[7 + j] = (tau_m[j] - tg - friction(p, j, thd[j])) / reflected_inertia(p, j);
+        power += tau_m[j] * thd[j];
+    }
+    return power;
+}
+
+void plant_drive_initial(plant_t *p, int ix) {
+    if (p->I[I_drive_model] != 1) return;
+    for (int j = 0; j < 7; j++) {   /* gear unloaded, rotor moving with the link */
+        p->x[ix + j] = p->R[R_q0 + j];
+        p->x[ix + 7 + j] = p->R[R_qd0 + j];
+    }
+}
+
+/* outputs: motor side (as seen at the joint), gear torque, and the drives'
+ * stored energy (rotor kinetic + gear spring) */
+double plant_drive_outputs(plant_t *p, const double *q_link, const double *qd_link) {
+    double *R = p->R;
+    if (p->I[I_drive_model] != 1) {
+        for (int j = 0; j < 7; j++) {
+            R[R_q_motor + j] = q_link[j];
+            R[R_qd_motor + j] = qd_link[j];
+            R[R_tau_gear + j] = R[R_tau_q + j];
+        }
+        return 0.0;
+    }
+    const double *xd = p->x + plant_ix_drive(p), *th = xd, *thd = xd + 7;
+    double E = 0.0;
+    for (int j = 0; j < 7; j++) {
+        R[R_q_motor + j] = th[j];
+        R[R_qd_motor + j] = thd[j];
+        R[R_tau_gear + j] = gear_torque(p, j, q_link[j], qd_link[j], th[j], thd[j]);
+        const double d = th[j] - q_link[j];
+        E += 0.5 * reflected_inertia(p, j) * thd[j] * thd[j] + 0.5 * R[R_k_gear + j] * d * d;
+    }
+    return E;
+}

@@ -1,0 +1,176 @@
+"""Harmonic-drive joints (drive_model = 1), each effect in isolation, against
+closed forms built from the plant's own joint-space inertia H (CRBA, itself
+checked against pinocchio in test_dynamics_vs_pinocchio.py).
+
+For joint j of the free-floating chaser + arm at rest, a joint torque reaches
+q_j through (H^-1)_jj =: h_j (everything else free), so
+  - gear compliance: the chaser, arm and seven rotors linearised at rest ring
+    at the modes of K phi = w^2 diag(H, J_r) phi (scipy); the nearly decoupled
+    wrist roll at the two-mass sqrt(k/J), 1/J = 1/J_r + h_7;
+  - reflected inertia: in the rigid-gear limit each rotor is an armature on
+    its joint, q'' = (H + diag(0, J_r I))^-1 tau instead of H^-1 tau;
+  - friction: the rotor sticks (creeping below v_fric_eps) until tau_q
+    reaches the peak of the friction law, then breaks away.
+Free space (gravity off), slosh and panels frozen: nothing else acts."""
+import numpy as np
+import pytest
+from scipy.optimize import minimize_scalar
+
+from proxops.units.plant.cmodel import DebugPlant
+
+FREE = dict(gravity=False, gravity_gradient=False, slosh_enabled=False, flex_enabled=False,
+            w_TO_T0=[0.0, 0.0, 0.0])
+NO_FRICTION = dict(tau_coulomb=[0.0] * 7, tau_breakaway=[0.0] * 7, b_visc=[0.0] * 7)
+J_MOTOR, N, K = 2.14e-5, 100.0, 4700.0
+J_R = N * N * J_MOTOR
+
+
+def _joint_entry(H: np.ndarray, joint: int) -> float:
+    """(H^-1)_jj: the chaser's free joint (6 velocities) comes first, then the arm."""
+    return float(np.linalg.inv(H)[6 + joint, 6 + joint])
+
+
+def _zero_crossing_frequency(t: np.ndarray, y: np.ndarray) -> float:
+    y = y - 0.5 * (y.max() + y.min())
+    s = np.signbit(y)
+    idx = np.nonzero(s[1:] != s[:-1])[0]
+    tc = t[idx] - y[idx] * (t[idx + 1] - t[idx]) / (y[idx + 1] - y[idx])  # linear interpolation
+    return 1.0 / (2.0 * np.mean(np.diff(tc)))
+
+
+def _ring(lib, joint: int, tau_j: float, dt: float, n: int):
+    """tau_gear of every joint after a torque step on one rotor, undamped gears
+    (c_gear = 0), no friction, fine sub-steps; and the tree's H at rest."""
+    plant = DebugPlant(lib, **FREE, **NO_FRICTION, drive_model=1, c_gear=[0.0] * 7, h_int=2e-5)
+    plant.initialize()
+    H = plant.crba(plant.state()[:plant.dims()[0]])[:13, :13]   # chaser + arm (the target is a separate tree)
+    tau = np.zeros(7)
+    tau[joint] = tau_j
+    plant.set("tau_q", tau)
+    gear = np.empty((n, 7))
+    for i in range(n):
+        plant.step(dt)
+        gear[i] = plant.get("tau_gear")
+    return np.arange(1, n + 1) * dt, gear, H
+
+
+def _linear_gear_torques(H: np.ndarray, joint: int, tau_j: float, t: np.ndarray) -> tuple:
+    """The linearised system at rest, z = [bus (6), q (7), theta (7)],
+    M z'' + K z = F with M = diag(H, J_r I), K the seven gear springs on
+    theta - q and F = tau_j on rotor j, solved by its modes (scipy eigh):
+    tau_gear(t) = k (theta - q) = sum over the flexible modes of
+    k (phi_theta - phi_q) (phi . F) (1 - cos w t) / w^2; and the frequencies."""
+    from scipy.linalg import block_diag, eigh
+    M = block_diag(H, J_R * np.eye(7))
+    D = np.zeros((7, 20))
+    D[:, 13:] = np.eye(7)
+    D[:, 6:13] -= np.eye(7)                      # theta - q
+    w2, phi = eigh(K * D.T @ D, M)
+    F = np.zeros(20)
+    F[13 + joint] = tau_j
+    flexible = w2 > 1e-9 * w2.max()              # the six rigid-body modes carry no gear torque
+    w = np.sqrt(w2[flexible])
+    amp = (K * D @ phi[:, flexible]) * (phi[:, flexible].T @ F) / w ** 2   # (7 joints, modes)
+    return (1.0 - np.cos(np.outer(t, w))) @ amp.T, w / (2.0 * np.pi)
+
+
+@pytest.mark.parametrize("joint", [0, 3, 6])
+def test_gear_compliance_rings_at_the_modes_of_k_and_the_inertias(lib, joint):
+    """A small torque step on one rotor rings the gears at the modes of
+    K phi = w^2 M phi: the plant's gear torques at all seven joints follow
+    the modal solution of the linearised chaser + arm + rotors."""
+    t, gear, H = _ring(lib, joint, 0.01, 1e-4, 3000)
+    oracle, _ = _linear_gear_torques(H, joint, 0.01, t)
+    assert np.ptp(gear[:, joint]) > 1e-4                 # it rings (the wrist's light link passes little torque)
+    np.testing.assert_allclose(gear, oracle, rtol=0, atol=5e-3 * np.abs(oracle).max())
+
+
+def test_wrist_roll_resonance_is_sqrt_k_over_j(lib):
+    """The wrist roll is the one gear whose link side is light and nearly
+    decoupled: it rings at the two-mass frequency sqrt(k/J), 1/J = 1/J_r +
+    1/J_link with 1/J_link = (H^-1)_77 (220 Hz), which is also the highest
+    mode of the linearised system."""
+    t, gear, H = _ring(lib, 6, 0.01, 2e-5, 2000)
+    h77 = float(np.linalg.inv(H)[12, 12])
+    f_two_mass = np.sqrt(K * (1.0 / J_R + h77)) / (2.0 * np.pi)
+    assert f_two_mass > 200.0
+    assert _zero_crossing_frequency(t, gear[:, 6]) == pytest.approx(f_two_mass, rel=1e-3)
+    _, f_modes = _linear_gear_torques(H, 6, 0.01, t)
+    assert f_modes.max() == pytest.approx(f_two_mass, rel=1e-3)
+    # and the lowest gear mode is the rotors against the heavy shoulder side, near sqrt(k/J_r)
+    assert f_modes.min() == pytest.approx(np.sqrt(K / J_R) / (2.0 * np.pi), rel=0.1)
+
+
+@pytest.mark.parametrize("joint", [3, 5])
+def test_reflected_inertia_slows_the_joint(lib, joint):
+    """Constant torque from rest, gears damped: once the gear modes have died
+    out the arm moves as a rigid tree whose joints each carry the rotor as an
+    armature J_r = N^2 J_motor, q'' = (H + diag(0, J_r I))^-1 tau, against
+    q'' = H^-1 tau with ideal joints."""
+    tau_j, T = 0.01, 0.5      # small: the configuration (and H) hardly changes
+    moved, accel = {}, {}
+    for model in (0, 1):
+        plant = DebugPlant(lib, **FREE, **NO_FRICTION, drive_model=model, h_int=2e-4)
+        plant.initialize()
+        H = plant.crba(plant.state()[:plant.dims()[0]])[:13, :13]
+        armature = np.diag([0.0] * 6 + [J_R * model] * 7)
+        accel[model] = np.linalg.inv(H + armature)[6 + joint, 6 + joint] * tau_j
+        q0 = plant.get("q")[joint]
+        tau = np.zeros(7)
+        tau[joint] = tau_j
+        plant.set("tau_q", tau)
+        for _ in range(100):
+            plant.step(T / 100)
+        moved[model] = plant.get("q")[joint] - q0
+    assert accel[1] < 0.95 * accel[0]               # the armature matters at this joint
+    assert moved[0] == pytest.approx(accel[0] * T * T / 2, rel=5e-3)
+    # the rigid-gear limit, less the lag of the spring wind-up (tau/k, 1e-5 rad)
+    assert moved[1] == pytest.approx(accel[1] * T * T / 2, rel=5e-3)
+
+
+def _friction_peak(tc: float, ts: float, vs: float, b: float, eps: float) -> float:
+    f = lambda w: -((tc + (ts - tc) * np.exp(-(w / vs) ** 2)) * np.tanh(w / eps) + b * w)  # noqa: E731
+    return -minimize_scalar(f, bounds=(0.0, 5 * vs), method="bounded").fun
+
+
+@pytest.mark.parametrize("fraction, slides", [(0.95, False), (1.05, True)])
+def test_friction_holds_the_joint_below_breakaway(lib, fraction, slides):
+    """A constant tau_q on the wrist roll just below the friction law's peak
+    (about tau_breakaway, lowered by the tanh regularisation) leaves the rotor
+    creeping below 3 v_fric_eps for 1 s; just above it the joint breaks away
+    and slides past 5 v_stribeck."""
+    tc, ts, vs, b, eps = 0.1, 0.15, 0.005, 0.18, 1e-3
+    peak = _friction_peak(tc, ts, vs, b, eps)
+    assert 0.85 * ts < peak < ts
+    plant = DebugPlant(lib, **FREE, drive_model=1, tau_coulomb=[tc] * 7, tau_breakaway=[ts] * 7,
+                       v_stribeck=[vs] * 7, b_visc=[b] * 7, v_fric_eps=eps, h_int=2e-4)
+    plant.initialize()
+    joint = 6
+    tau = np.zeros(7)
+    tau[joint] = fraction * peak
+    plant.set("tau_q", tau)
+    rates = []
+    for _ in range(100):
+        plant.step(0.01)
+        rates.append(plant.get("qd_motor")[joint])
+    if slides:
+        assert max(rates) > 5 * vs
+    else:
+        assert max(np.abs(rates)) < 3 * eps
+
+
+def test_ideal_joints_pass_the_torque_through(lib):
+    """drive_model = 0: no drive states, the motor-side outputs mirror the link."""
+    plant = DebugPlant(lib, **FREE)
+    plant.initialize()
+    plant.set("tau_q", [0.1, -0.2, 0.3, 0.0, 0.1, 0.0, -0.1])
+    plant.step(0.05)
+    np.testing.assert_array_equal(plant.get("q_motor"), plant.get("q"))
+    np.testing.assert_array_equal(plant.get("qd_motor"), plant.get("qd"))
+    np.testing.assert_array_equal(plant.get("tau_gear"), plant.get("tau_q"))
+
+
+def test_bad_drive_parameter_is_one_line(lib):
+    plant = DebugPlant(lib, drive_model=1, k_gear=[4700.0] * 6 + [-1.0])
+    with pytest.raises(RuntimeError, match=r"^parameter k_gear\[7\] must be > 0 \(got -1\)$"):
+        plant.initialize()
