@@ -91,3 +91,41 @@ double plant_drive_outputs(plant_t *p, const double *q_link, const double *qd_li
     }
     return E;
 }
+
+/* The gear modes are the stiffest part of the plant. Each joint's two-mass
+ * frequency w_j = sqrt(k_j (1/J_r + (H^-1)_jj)), H the tree's joint-space
+ * inertia now, is the frequency its gear rings at when the others are locked
+ * (for the light wrist it is the system's highest mode, tests/test_drives.py).
+ * An explicit sub-step is stable on the imaginary axis up to w h = sqrt(3)
+ * (Bogacki-Shampine) or 2 sqrt(2) (RK4): refuse a drive set the sub-step
+ * cannot carry rather than let it blow up. Returns the highest w_j (rad/s). */
+int plant_drive_check(plant_t *p, double *w_max) {
+    *w_max = 0.0;
+    if (p->I[I_drive_model] != 1) return 0;
+    const mb_model *m = &p->mb;
+    mb_kin kin;
+    double zero[MB_MAXV] = {0}, H[MB_MAXV * MB_MAXV];
+    mb_kinematics(m, p->x, zero, &kin);
+    mb_crba(m, &kin, H);
+    if (chol_factor(H, m->nv) != 0) {
+        plant_error(p, "internal: joint-space inertia not positive definite at t = %g s", p->time);
+        return -1;
+    }
+    int worst = 0;
+    for (int j = 0; j < 7; j++) {
+        double e[MB_MAXV] = {0};
+        const int iv = m->b[p->k.link[j]].iv;
+        e[iv] = 1.0;
+        chol_solve(H, m->nv, e);
+        const double w = sqrt(p->R[R_k_gear + j] * (1.0 / reflected_inertia(p, j) + e[iv]));
+        if (w > *w_max) { *w_max = w; worst = j; }
+    }
+    const double h_sub = p->R[R_h_int], limit = p->I[I_integrator] == 1 ? sqrt(3.0) : 2.0 * sqrt(2.0);
+    if (*w_max * h_sub > limit) {
+        plant_error(p, "parameter k_gear[%d] = %g N.m/rad: the gear mode of joint %d at %.0f Hz needs h_int <= %.3g s "
+                    "(now %g s)", worst + 1, p->R[R_k_gear + worst], worst + 1, *w_max / (2.0 * M_PI),
+                    limit / *w_max, h_sub);
+        return -1;
+    }
+    return 0;
+}

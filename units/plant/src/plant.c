@@ -52,6 +52,8 @@ int plant_initialize(plant_t *p, double t0) {
     if (plant_build_tree(p, 0) != 0) return -1;
     env_ephemeris(&p->k.env, t0);
     plant_initial_state(p);
+    double w_gear;
+    if (plant_drive_check(p, &w_gear) != 0) return -1;
     p->a_slosh[0] = p->a_slosh[1] = 0.0;
     if (plant_slosh_update(p) != 0) return -1;
     if (plant_outputs(p) != 0) return -1;

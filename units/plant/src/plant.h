@@ -80,6 +80,8 @@ double plant_drive_forces(const plant_t *p, const double *q_link, const double *
                           const double *xd, double *tau_link, double *xd_dot);
 void plant_drive_initial(plant_t *p, int ix);
 double plant_drive_outputs(plant_t *p, const double *q_link, const double *qd_link);
+/* refuse gears too stiff for the sub-step h_int (w_max: the highest gear mode, rad/s) */
+int plant_drive_check(plant_t *p, double *w_max);
 int plant_try_capture(plant_t *p);                               /* capture.c */
 /* chaser-target clearance (pair, may be NULL: the two body indices) and the
  * arm's self clearance (may be NULL) */

@@ -174,3 +174,15 @@ def test_bad_drive_parameter_is_one_line(lib):
     plant = DebugPlant(lib, drive_model=1, k_gear=[4700.0] * 6 + [-1.0])
     with pytest.raises(RuntimeError, match=r"^parameter k_gear\[7\] must be > 0 \(got -1\)$"):
         plant.initialize()
+
+
+def test_gears_too_stiff_for_the_sub_step_are_refused(lib):
+    """The wrist gear mode (220 Hz at the catalogue stiffness) fits the 1 ms
+    Bogacki-Shampine sub-step (w h = 1.38 < sqrt(3)); 4x stiffer it does not:
+    one line naming the parameter and the sub-step it would need."""
+    DebugPlant(lib, drive_model=1).initialize()
+    stiff = DebugPlant(lib, drive_model=1, k_gear=[4 * 4700.0] * 7)
+    with pytest.raises(RuntimeError, match=r"^parameter k_gear\[7\] = 18800 N.m/rad: the gear mode of joint 7 "
+                                           r"at \d+ Hz needs h_int <= 0.000\d+ s \(now 0.001 s\)$"):
+        stiff.initialize()
+    DebugPlant(lib, drive_model=1, k_gear=[4 * 4700.0] * 7, h_int=4e-4).initialize()
