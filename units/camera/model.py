@@ -134,7 +134,7 @@ class CameraModel:
         """Unit vector toward the sun in O and whether the target is sunlit."""
         if self.cfg.sun is None:
             return self.cfg.optics.sun_dir_O, True
-        return self.cfg.sun.sun_O(t_s, p.r_T_O)
+        return self.cfg.sun.sun_O(t_s, p.r_T_O, p.r_sun_I)
 
     def view(self, p: Poses, t_s: float = 0.0) -> rd.View:
         R_S_T, r_T_S = camera_from_target(p, self.r_S_B_true, self.R_B_S)
@@ -292,8 +292,9 @@ class ArmOcclusion:
 
 @dataclass(frozen=True)
 class SunModel:
-    """The sun as the plant sees it (units/plant/src/environment.c): a fixed
-    direction sun_dir_I in I (the plant's parameter of the same name), and the
+    """The sun as the plant sees it (units/plant/src/environment.c): the
+    plant's ephemeris Sun r_sun_I when the input carries it (else a fixed
+    direction sun_dir_I in I, the plant's parameter of the same name), and the
     cylindrical Earth shadow -- a point is in shadow when it is behind the
     Earth (r_I . s < 0) and within R_E of the Earth-sun line. O is the LVLH
     frame of the circular reference orbit (units/common/frames.py), so the sun
@@ -311,12 +312,15 @@ class SunModel:
             raise ValueError(f"sun_dir_I must be a non-zero vector, got {self.sun_dir_I!r}")
         object.__setattr__(self, "sun_dir_I", s / n)
 
-    def sun_O(self, t_s: float, r_P_O) -> tuple[np.ndarray, bool]:
+    def sun_O(self, t_s: float, r_P_O, r_sun_I=None) -> tuple[np.ndarray, bool]:
+        """Sun direction in O and whether the point r_P_O is lit; from the
+        plant's ephemeris Sun r_sun_I when given (geocentric direction, as the
+        plant's SRP and shadow take it), else the fixed sun_dir_I."""
         from proxops.units.common.frames import R_EARTH
         R_I_O = self.orbit.dcm_I_O(t_s)
         r0_I, _ = self.orbit.state_I(t_s)
         r_I = r0_I + R_I_O @ np.asarray(r_P_O, dtype=float)
-        s = self.sun_dir_I
+        s = self.sun_dir_I if r_sun_I is None else np.asarray(r_sun_I, float) / float(np.linalg.norm(r_sun_I))
         along = float(r_I @ s)
         lit = along >= 0.0 or float(np.linalg.norm(r_I - along * s)) >= R_EARTH
         return R_I_O.T @ s, lit

@@ -28,4 +28,12 @@ def poses(u) -> Poses:
     """Host (B) and target (T) poses in O from the slot's input ports."""
     return Poses(finite("r_B_O", u["r_B_O"]), unit_quaternion("q_O_B", u["q_O_B"]),
                  finite("r_T_O", u["r_T_O"]), unit_quaternion("q_O_T", u["q_O_T"]),
-                 finite("q_arm", u["q_arm"]) if "q_arm" in u else None)
+                 finite("q_arm", u["q_arm"]) if "q_arm" in u else None, _sun(u))
+
+
+def _sun(u) -> np.ndarray | None:
+    """The plant's Sun when the port carries one (its start value is zero)."""
+    if "r_sun_I" not in u:
+        return None
+    r = finite("r_sun_I", u["r_sun_I"])
+    return r if np.any(r != 0.0) else None

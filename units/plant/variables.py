@@ -143,7 +143,10 @@ def _parameters() -> list[Var]:
         P("gravity_gradient", True, None, "gravity-gradient torque on every body", "Boolean"),
         P("srp", False, None, "solar radiation pressure on every body (cannonball on its box, cylindrical Earth shadow)", "Boolean"),
         P("drag", False, None, "atmospheric drag on every body (exponential atmosphere)", "Boolean"),
-        P("sun_dir_I", [1.0, 0.0, 0.0], "1", "direction to the Sun in I (normalised)"),
+        P("sun_ephemeris", True, None, "SRP and the Earth shadow take the Sun from the ephemeris at epoch_jd + t "
+          "(the r_sun_I output, the Sun of the third-body gravity and of the cameras); false: the fixed sun_dir_I",
+          "Boolean"),
+        P("sun_dir_I", [1.0, 0.0, 0.0], "1", "direction to the Sun in I (normalised) when sun_ephemeris is false"),
         P("P_srp", 4.56e-6, "N/m2", "solar pressure at 1 AU"),
         P("C_r", 1.3, "1", "reflectivity coefficient"),
         P("rho_ref", 3.019e-15, "kg/m3", "density at h_ref (Vallado table, 1000 km)"),
@@ -357,8 +360,7 @@ def value_references() -> dict[str, int]:
 # --- the plant slot contract (units/plant/contract.toml) ----------------------
 
 #: outputs that are this unit's extras, not part of the slot contract
-EXTRA_OUTPUTS = ("p_tot_I", "L_tot_I", "self_clearance", "u_slosh_C", "f_slosh_now", "theta_flex", "r_sun_I",
-                 "r_moon_I")
+EXTRA_OUTPUTS = ("p_tot_I", "L_tot_I", "self_clearance", "u_slosh_C", "f_slosh_now", "theta_flex", "r_moon_I")
 _FRAMES = ("O", "I", "C", "T", "E", "G")
 
 

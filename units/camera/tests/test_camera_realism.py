@@ -58,6 +58,25 @@ def test_sun_turns_with_the_orbit_and_sets_in_the_shadow():
     assert not sun.sun_O((u_entry + 1e-4) / n, np.zeros(3))[1]
 
 
+def test_the_plants_sun_replaces_the_fixed_direction():
+    """Given the plant's r_sun_I (any distance), the camera lights and shades
+    with its direction, exactly as with sun_dir_I set to it; the port's zero
+    start value means none (ports.poses)."""
+    from proxops.units.camera.ports import poses as poses_from_ports
+    r_sun_I = 1.47e11 * np.array([0.17, -0.90, -0.39]) / np.linalg.norm([0.17, -0.90, -0.39])
+    fixed = SunModel(r_sun_I / np.linalg.norm(r_sun_I), LEO)
+    other = SunModel(np.array([1.0, 0.0, 0.0]), LEO)
+    for t in (0.0, 1000.0, 0.5 * LEO.period_s):
+        s, lit = other.sun_O(t, np.zeros(3), r_sun_I)
+        s_ref, lit_ref = fixed.sun_O(t, np.zeros(3))
+        np.testing.assert_allclose(s, s_ref, rtol=0, atol=1e-15)
+        assert lit == lit_ref
+    assert not np.allclose(other.sun_O(0.0, np.zeros(3))[0], fixed.sun_O(0.0, np.zeros(3))[0])
+    u = {"r_B_O": np.zeros(3), "q_O_B": [1.0, 0, 0, 0], "r_T_O": np.ones(3), "q_O_T": [1.0, 0, 0, 0]}
+    assert poses_from_ports({**u, "r_sun_I": np.zeros(3)}).r_sun_I is None
+    np.testing.assert_array_equal(poses_from_ports({**u, "r_sun_I": r_sun_I}).r_sun_I, r_sun_I)
+
+
 def test_eclipse_darkens_the_frame_and_loses_the_aruco_fix():
     lit = CameraModel(presets.sc2_body(sun=SunModel(np.array([1.0, 0.0, 0.0]), LEO)))
     dark = CameraModel(presets.sc2_body(sun=SunModel(np.array([-1.0, 0.0, 0.0]), LEO)))

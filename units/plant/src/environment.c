@@ -36,6 +36,10 @@ void env_ephemeris(env_params *e, double t) {
     e->r_sun_I[0] = r_s * cos(lam_s);
     e->r_sun_I[1] = r_s * sin(lam_s) * ce;
     e->r_sun_I[2] = r_s * sin(lam_s) * se;
+    /* SRP and the shadow: the geocentric direction (the parallax of the
+     * spacecraft's offset from the Earth, < 3e-4 rad at GEO, is left out) */
+    if (e->sun_ephemeris) v3_scale(e->sun_I, e->r_sun_I, 1.0 / v3_norm(e->r_sun_I));
+    else v3_copy(e->sun_I, e->sun_dir_I);
     /* Moon: mean arguments (deg; L0 with the precession term that refers it to
      * the J2000 equinox), then the series of eqs. 3.47-3.48 */
     const double L0 = fmod(218.31617 + 481267.88088 * T - 1.3972 * T, 360.0) * d2r;

@@ -11,11 +11,12 @@
 
 typedef struct {
     double mu, R_E, J2, radius, inc, raan, u0, n;  /* n: mean motion, rad/s */
-    int gravity, j2, gg, srp, drag, third_body;
+    int gravity, j2, gg, srp, drag, third_body, sun_ephemeris;
     double epoch_jd;                  /* TT Julian date of t = 0 */
     double mu_sun, mu_moon;
     double r_sun_I[3], r_moon_I[3];   /* geocentric, m; set by env_ephemeris once per step */
-    double sun_I[3], P_srp, C_r;
+    double sun_I[3], P_srp, C_r;     /* sun_I: unit vector to the Sun for SRP and shadow */
+    double sun_dir_I[3];              /* the fixed one (sun_ephemeris off) */
     double rho_ref, h_ref, H_scale, C_d, w_E;
 } env_params;
 
@@ -30,7 +31,8 @@ typedef struct {
 } orbit_frame;
 
 /* low-precision analytic Sun and Moon (Montenbruck & Gill, Satellite Orbits,
- * 2000, §3.3.2), mean equator and equinox of J2000, at t s after the epoch */
+ * 2000, §3.3.2), mean equator and equinox of J2000, at t s after the epoch;
+ * and the Sun direction of SRP and shadow (sun_I) */
 void env_ephemeris(env_params *e, double t);
 
 /* number of reference-orbit state variables: deviation d_I (m) and its rate (m/s) */

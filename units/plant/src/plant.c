@@ -17,7 +17,8 @@ static void derive_constants(plant_t *p) {
     e->gravity = p->I[I_gravity]; e->j2 = p->I[I_j2]; e->gg = p->I[I_gravity_gradient];
     e->srp = p->I[I_srp]; e->drag = p->I[I_drag]; e->third_body = p->I[I_third_body];
     e->epoch_jd = R[R_epoch_jd]; e->mu_sun = R[R_mu_sun]; e->mu_moon = R[R_mu_moon];
-    v3_copy(e->sun_I, &R[R_sun_dir_I]);
+    e->sun_ephemeris = p->I[I_sun_ephemeris];
+    v3_copy(e->sun_dir_I, &R[R_sun_dir_I]);
     e->P_srp = R[R_P_srp]; e->C_r = R[R_C_r];
     e->rho_ref = R[R_rho_ref]; e->h_ref = R[R_h_ref]; e->H_scale = R[R_H_scale];
     e->C_d = R[R_C_d]; e->w_E = R[R_w_E];

@@ -61,12 +61,28 @@ def test_solar_pressure_pushes_the_target_away_from_the_sun(lib):
     probe = DebugPlant(lib, gravity=False)
     probe.initialize()
     sun_I = quat.rotate(_q_I_O(probe), [0, 0, -1])  # Sun toward -z_O: light pushes along +z_O = +z_T
-    plant = DebugPlant(lib, gravity=False, **RIGID_TARGET, srp=True, sun_dir_I=sun_I, h_int=0.05)
+    plant = DebugPlant(lib, gravity=False, **RIGID_TARGET, srp=True, sun_ephemeris=False, sun_dir_I=sun_I, h_int=0.05)
     plant.initialize()
     plant.step(100.0)
     area = 1.0 + 2 * 1.0  # bus face + two panels face-on (z_T thin)
     expected = 4.56e-6 * 1.3 * area / 150.0 * 100.0
     np.testing.assert_allclose(plant.get("v_T_O"), [0, 0, expected], rtol=1e-6, atol=1e-15)
+
+
+@pytest.mark.parametrize("epoch_jd", [2461041.5, 2461133.0])   # 2026-01-01 and early April
+def test_solar_pressure_comes_from_the_ephemeris_sun(lib, epoch_jd):
+    """By default SRP and the shadow use the ephemeris Sun (r_sun_I), the one
+    the third-body gravity and the cameras use: the target (gravity off,
+    rigid) is pushed along -r_sun_I, by the projected area that Sun sees."""
+    plant = DebugPlant(lib, gravity=False, **RIGID_TARGET, srp=True, epoch_jd=epoch_jd, h_int=0.05)
+    plant.initialize()
+    s_I = plant.get("r_sun_I") / np.linalg.norm(plant.get("r_sun_I"))
+    s_T = quat.rotate(quat.conj(quat.mul(_q_I_O(plant), plant.get("q_O_T"))), s_I)
+    plant.step(10.0)
+    v_I = quat.rotate(_q_I_O(plant), plant.get("v_T_O"))
+    bus, panels = np.array([1.0, 1.0, 1.0]), 2 * np.array([0.01 * 1.0, 1.0 * 0.01, 1.0 * 1.0])
+    area = float((bus + panels) @ np.abs(s_T))   # box faces [yz, xz, xy] seen along s_T
+    np.testing.assert_allclose(v_I, -4.56e-6 * 1.3 * area / 150.0 * 10.0 * s_I, rtol=1e-6, atol=1e-15)
 
 
 def test_drag_decelerates_along_track(lib):
@@ -182,7 +198,7 @@ def test_no_solar_pressure_in_the_earth_shadow(lib):
     q_I_O = _q_I_O(probe)
     # Sun along -z_O's opposite: the Earth (+z_O, nadir) lies between the Sun and us
     sun_behind_earth = quat.rotate(q_I_O, [0, 0, 1])
-    plant = DebugPlant(lib, gravity=False, **RIGID_TARGET, srp=True, sun_dir_I=sun_behind_earth, h_int=0.05)
+    plant = DebugPlant(lib, gravity=False, **RIGID_TARGET, srp=True, sun_ephemeris=False, sun_dir_I=sun_behind_earth, h_int=0.05)
     plant.initialize()
     plant.step(100.0)
     assert np.all(plant.get("v_T_O") == 0.0)
@@ -199,7 +215,7 @@ def test_solar_pressure_torque_from_the_centre_of_pressure(lib):
     sun_I = quat.rotate(_q_I_O(probe), [0, 0, -1])
     t = sc.SC2.target
     offset = 0.1
-    plant = DebugPlant(lib, gravity=False, **RIGID_TARGET, srp=True, sun_dir_I=sun_I, h_int=0.05,
+    plant = DebugPlant(lib, gravity=False, **RIGID_TARGET, srp=True, sun_ephemeris=False, sun_dir_I=sun_I, h_int=0.05,
                        r_Tcom_T=[offset, 0.0, 0.0])
     plant.initialize()
     plant.step(100.0)
