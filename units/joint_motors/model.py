@@ -14,8 +14,8 @@ Per joint, with gear ratio N (motor turns per joint turn):
 The winding equation is solved exactly between loop ticks (V and qd constant), so the
 result does not depend on the communication step; the output is the torque averaged
 over the step, which is the impulse the plant (holding its inputs) must receive.
-Rotor inertia, gear friction and compliance are left out: the plant's joint model
-owns the mechanics.
+Rotor inertia, gear friction and compliance are left out: the plant's harmonic
+drives (drive_model = 1, units/plant/src/drives.c) own the mechanics.
 """
 from __future__ import annotations
 

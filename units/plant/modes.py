@@ -7,11 +7,20 @@ not mix in) and reads its frequency off the zero crossings of the response:
 * target panels: both released from the same bend (symmetric: the bus recoils
   along z_T) and from opposite bends (antisymmetric: the bus rolls about x_T),
   next to the cantilevered `f_flex` they are built from;
+* chaser wings (SC1, m_array > 0): a 0.5 s force pulse along z_C (symmetric
+  bend: the bus heaves) and a torque pulse about x_C (antisymmetric: the bus
+  rolls), next to the cantilevered `f_array`;
 * slosh pendulums under a constant thrust along x_C (the frequency follows the
-  acceleration: sqrt(a/L) raised by the bus's recoil), next to sqrt(a/L).
+  acceleration: sqrt(a/L) raised by the bus's recoil), next to sqrt(a/L);
+* joint gears (drive_model 1, undamped, no friction): a small torque step on
+  one rotor at a time, the dominant frequency of that gear's torque (FFT peak),
+  next to sqrt(k/J_r) (link side clamped) and the two-mass sqrt(k (1/J_r +
+  (H^-1)_jj)) (the other joints locked).
 
 The numbers go into units/plant/README.md ("In-situ modes")."""
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 
@@ -19,7 +28,17 @@ from proxops.units.common import spacecraft as sc
 from proxops.units.plant import variables
 from proxops.units.plant.cmodel import DebugPlant, load_library
 
-FREE = dict(gravity=False, gravity_gradient=False, w_TO_T0=[0.0, 0.0, 0.0])
+FREE = dict(gravity=False, gravity_gradient=False, j2=False, third_body=False, srp=False, drag=False,
+            w_TO_T0=[0.0, 0.0, 0.0])
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+def assembled(preset, scenario: str) -> dict:
+    """The plant's parameters in a nominal scenario: the preset's, overridden by
+    the scenario file's plant instance (e.g. the SC1 wings of sc1_geo.toml)."""
+    from proxops.master.compose import compose_file
+    plant = compose_file(SCENARIOS / scenario)["instance"]["plant"].get("parameters", {})
+    return {**variables.preset_parameters(preset), **plant}
 
 
 def _frequency(samples: np.ndarray, dt: float) -> float:
@@ -33,12 +52,31 @@ def _frequency(samples: np.ndarray, dt: float) -> float:
 def panel_modes(lib, params: dict, duration=20.0, dt=0.01) -> dict:
     out = {}
     for name, theta in (("symmetric", [0.01, -0.01]), ("antisymmetric", [0.01, 0.01])):
-        plant = DebugPlant(lib, **{**params, **FREE}, slosh_enabled=False, theta_flex0=theta, h_int=0.002)
+        plant = DebugPlant(lib, **{**params, **FREE, "slosh_enabled": False, "theta_flex0": theta, "h_int": 0.002})
         plant.initialize()
         y = []
         for _ in range(int(duration / dt)):
             plant.step(dt)
             y.append(plant.get("theta_flex")[0])
+        out[name] = _frequency(np.array(y), dt)
+    return out
+
+
+def array_modes(lib, params: dict, duration=40.0, dt=0.01) -> dict:
+    out = {}
+    for name, force, torque in (("symmetric", [0.0, 0.0, 20.0], [0.0, 0.0, 0.0]),
+                                ("antisymmetric", [0.0, 0.0, 0.0], [50.0, 0.0, 0.0])):
+        plant = DebugPlant(lib, **{**params, **FREE, "slosh_enabled": False, "h_int": 0.002})
+        plant.initialize()
+        plant.set("F_C", force)
+        plant.set("tau_C", torque)
+        plant.step(0.5)
+        plant.set("F_C", [0.0, 0.0, 0.0])
+        plant.set("tau_C", [0.0, 0.0, 0.0])
+        y = []
+        for _ in range(int(duration / dt)):
+            plant.step(dt)
+            y.append(plant.get("theta_array")[0])
         out[name] = _frequency(np.array(y), dt)
     return out
 
@@ -51,8 +89,8 @@ def slosh_modes(lib, params: dict, force_N: float, duration=400.0, dt=0.1) -> li
     for _ in range(n):
         d0 += [-np.cos(0.1), np.sin(0.1), 0.0]
     d0 += [-1.0, 0.0, 0.0] * (2 - n)
-    plant = DebugPlant(lib, **{**params, **FREE}, flex_enabled=False, d_slosh0_C=d0, h_int=0.01,
-                       r_T_O0=[200.0, 0.0, 0.0])
+    plant = DebugPlant(lib, **{**params, **FREE, "flex_enabled": False, "d_slosh0_C": d0, "h_int": 0.01,
+                               "r_T_O0": [200.0, 0.0, 0.0]})
     plant.initialize()
     plant.set("F_C", [force_N, 0.0, 0.0])
     u, f_now = [], []
@@ -68,16 +106,57 @@ def slosh_modes(lib, params: dict, force_N: float, duration=400.0, dt=0.1) -> li
     return out
 
 
+def _peak_frequency(samples: np.ndarray, dt: float) -> float:
+    """FFT peak (Hann window, parabolic interpolation between bins)."""
+    x = (samples - np.mean(samples)) * np.hanning(len(samples))
+    spec = np.abs(np.fft.rfft(x, 8 * len(x)))
+    k = int(np.argmax(spec[1:])) + 1
+    a, b, c = spec[k - 1], spec[k], spec[k + 1]
+    return (k + 0.5 * (a - c) / (a - 2 * b + c)) / (8 * len(x) * dt)
+
+
+def joint_modes(lib, params: dict, duration=1.0, dt=1e-4) -> list[dict]:
+    """Each gear rung by a 0.01 N m step on its rotor, the rest of the plant
+    free (slosh and panels frozen)."""
+    base = {**params, **FREE, "slosh_enabled": False, "flex_enabled": False, "drive_model": 1,
+            "c_gear": [0.0] * 7, "tau_coulomb": [0.0] * 7, "tau_breakaway": [0.0] * 7, "b_visc": [0.0] * 7,
+            "h_int": 2e-5}
+    out = []
+    for j in range(7):
+        plant = DebugPlant(lib, **base)
+        plant.initialize()
+        H = plant.crba(plant.state()[:plant.dims()[0]])
+        k, J_r = plant.get("k_gear")[j], plant.get("gear_ratio")[j] ** 2 * plant.get("J_motor")[j]
+        tau = np.zeros(7)
+        tau[j] = 0.01
+        plant.set("tau_q", tau)
+        y = []
+        for _ in range(int(duration / dt)):
+            plant.step(dt)
+            y.append(plant.get("tau_gear")[j])
+        out.append({"measured_Hz": _peak_frequency(np.array(y), dt),
+                    "clamped_Hz": float(np.sqrt(k / J_r) / (2 * np.pi)),
+                    "two_mass_Hz": float(np.sqrt(k * (1 / J_r + np.linalg.inv(H)[6 + j, 6 + j])) / (2 * np.pi))})
+    return out
+
+
 def main() -> None:
     lib = load_library()
-    for name, preset, force in (("SC2", sc.SC2, 2.0), ("SC1", sc.SC1, 20.0)):
-        params = variables.preset_parameters(preset)
+    for name, preset, scenario, force in (("SC2", sc.SC2, "sc2_leo.toml", 2.0), ("SC1", sc.SC1, "sc1_geo.toml", 20.0)):
+        params = assembled(preset, scenario)
         panels = panel_modes(lib, params)
         print(f"{name}: panels f_flex = {params['f_flex']} Hz (cantilevered) -> symmetric "
               f"{panels['symmetric']:.3f} Hz, antisymmetric {panels['antisymmetric']:.3f} Hz")
+        if params.get("m_array", 0.0) > 0.0:
+            wings = array_modes(lib, params)
+            print(f"{name}: chaser wings f_array = {params['f_array']} Hz (cantilevered) -> symmetric "
+                  f"{wings['symmetric']:.3f} Hz, antisymmetric {wings['antisymmetric']:.3f} Hz")
         for k, m in enumerate(slosh_modes(lib, params, force)):
             print(f"{name}: slosh tank {k + 1} ({m['f_1g_Hz']:.3f} Hz at 1 g) under {force} N along x_C: "
                   f"sqrt(a/L) = {m['sqrt_a_over_L_Hz']:.4f} Hz, measured {m['measured_Hz']:.4f} Hz")
+        for j, m in enumerate(joint_modes(lib, params)):
+            print(f"{name}: gear of joint {j + 1}: sqrt(k/J_r) = {m['clamped_Hz']:.1f} Hz, two-mass "
+                  f"{m['two_mass_Hz']:.1f} Hz, measured {m['measured_Hz']:.1f} Hz")
 
 
 if __name__ == "__main__":

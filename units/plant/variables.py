@@ -72,7 +72,12 @@ def _parameters() -> list[Var]:
           "about (thrusters.r_com_C); F_C acts there, so the thrust torque about the true CoM "
           "includes (r_Cnom_C - r_Ccom_C) x F_C"),
         P("bus_dim_C", c.bus_dims_m, "m", "bus box edges along x_C, y_C, z_C"),
-        P("array_dim_C", c.array_dims_m, "m", "chaser solar wing box per side along +-y_C (0 = none); rigid, for shapes and areas"),
+        P("array_dim_C", c.array_dims_m, "m", "chaser solar wing box per side along +-y_C (0 = none), root on the bus's +-y_C face"),
+        P("m_array", 0.0, "kg", "mass of each chaser wing, inside m_C and I_C_C (0: massless and rigid, shapes and surface "
+          "forces only)"),
+        P("f_array", 0.5, "Hz", "wing out-of-plane bending frequency, cantilevered (hinge about x_C at the wing root; "
+          "flex_enabled switches it with the panels')"),
+        P("zeta_array", 0.01, "1", "wing damping ratio"),
         P("r_imu_C", c.r_imu_C, "m", "IMU point in C (specific force output)"),
         # arm
         P("l_arm", a.lengths_m, "m", "arm lengths [li, l1, l2, lf, lo] (Table 4)"),
@@ -245,6 +250,7 @@ def _outputs() -> list[Var]:
         O("f_slosh_now", 2, "Hz", "pendulum frequency sqrt(a/L)/(2 pi) at the specific force a the hinge "
           "felt at the start of the step (spring-mass: f_slosh; 0 when off)"),
         O("theta_flex", 2, "rad", "panel hinge angles (+y panel, -y panel; 0 when rigid)"),
+        O("theta_array", 2, "rad", "chaser wing hinge angles (+y wing, -y wing, about x_C; 0 when rigid or massless)"),
     ]
 
 
@@ -360,7 +366,8 @@ def value_references() -> dict[str, int]:
 # --- the plant slot contract (units/plant/contract.toml) ----------------------
 
 #: outputs that are this unit's extras, not part of the slot contract
-EXTRA_OUTPUTS = ("p_tot_I", "L_tot_I", "self_clearance", "u_slosh_C", "f_slosh_now", "theta_flex", "r_moon_I")
+EXTRA_OUTPUTS = ("p_tot_I", "L_tot_I", "self_clearance", "u_slosh_C", "f_slosh_now", "theta_flex", "theta_array",
+                 "r_moon_I")
 _FRAMES = ("O", "I", "C", "T", "E", "G")
 
 

@@ -161,8 +161,10 @@ double plant_clearance(const plant_t *p, const mb_kin *kin, int *pair, double *s
     int n = 0;
     const double o[3] = {0, 0, 0};
     add_box(S, &n, kin, p->k.bus, 0, o, &R[R_bus_dim_C]);
-    for (int s = -1; s <= 1; s += 2) {
-        const double c[3] = {0.0, s * 0.5 * (R[R_bus_dim_C + 1] + R[R_array_dim_C + 1]), 0.0};
+    for (int s = 0; s < 2; s++) {
+        const int w = p->k.array[s];
+        if (w >= 0) { add_box(S, &n, kin, w, 0, p->mb.b[w].I.c, &R[R_array_dim_C]); continue; }
+        const double c[3] = {0.0, (s ? -0.5 : 0.5) * (R[R_bus_dim_C + 1] + R[R_array_dim_C + 1]), 0.0};
         add_box(S, &n, kin, p->k.bus, 0, c, &R[R_array_dim_C]);
     }
     const double seg[7] = {R[R_l_arm], 0.0, R[R_l_arm + 1], R[R_l_arm + 2], 0.0, R[R_l_arm + 3], R[R_l_arm + 4]};

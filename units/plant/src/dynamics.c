@@ -26,12 +26,18 @@ static void body_box(const plant_t *p, int i, double *dims, double *centre_B) {
     v3_set(dims, 0, 0, 0);
     if (i == p->k.bus) { v3_copy(dims, &R[R_bus_dim_C]); return; }
     if (i == p->k.target) { v3_copy(dims, &R[R_bus_dim_T]); return; }
-    for (int s = 0; s < 2; s++)
+    for (int s = 0; s < 2; s++) {
         if (i == p->k.panel[s]) {
             v3_copy(dims, &R[R_panel_dim]);
             v3_copy(centre_B, p->mb.b[i].I.c);
             return;
         }
+        if (i == p->k.array[s]) {
+            v3_copy(dims, &R[R_array_dim_C]);
+            v3_copy(centre_B, p->mb.b[i].I.c);
+            return;
+        }
+    }
     for (int j = 0; j < 7; j++)
         if (i == p->k.link[j]) {
             const double d = 2.0 * R[R_r_link];
@@ -61,9 +67,9 @@ static void environment_wrenches(const plant_t *p, const mb_kin *kin, const orbi
             add_world_wrench(kin, i, Fs, r_c, NULL, f[i]);
         }
     }
-    /* SC1 chaser wings: rigid parts of the bus, they only add surface forces */
+    /* massless chaser wings: rigid parts of the bus, they only add surface forces */
     const double *ad = &p->R[R_array_dim_C];
-    if ((e->srp || e->drag) && ad[0] * ad[1] * ad[2] > 0.0) {
+    if ((e->srp || e->drag) && ad[0] * ad[1] * ad[2] > 0.0 && p->k.array[0] < 0) {
         for (int s = -1; s <= 1; s += 2) {
             double c_B[3] = {0.0, s * 0.5 * (p->R[R_bus_dim_C + 1] + ad[1]), 0.0}, r_c[3], v_c[3], Fs[3];
             mb_point(kin, p->k.bus, c_B, r_c, v_c);

@@ -1,6 +1,6 @@
 /* Parameters -> multibody tree (chaser bus, 7 links, slosh masses, target,
  * panels) and the initial state. Body order: bus, links 1..7, slosh masses
- * (3-D translation joints), target, panels; parent < child in both the free (two roots) and the
+ * (ball or 3-D translation joints), chaser wings, target, panels; parent < child in both the free (two roots) and the
  * stacked (target fixed to link 7) trees, so capture keeps the indices. */
 #include "plant.h"
 
@@ -45,7 +45,28 @@ static void slosh_rest_point(const plant_t *p, int k, double *r) {
     if (pendulum(p)) v3_axpy(r, p->k.slosh_L[k], &p->R[R_d_slosh0_C + 3 * k]);
 }
 
-/* rigid bus = Table 4 totals minus the moving slosh point masses at rest */
+/* chaser wing s (0: +y_C, 1: -y_C) as a box in its hinge frame (a translation
+ * to the wing root on the bus face); 0 when the wings are massless */
+static int wing(const plant_t *p, int s, rbi *I, double *root) {
+    const double *R = p->R, *ad = &R[R_array_dim_C], side = s == 0 ? 1.0 : -1.0;
+    if (!(R[R_m_array] > 0.0) || !(ad[0] * ad[1] * ad[2] > 0.0)) return 0;
+    const double c[3] = {0.0, side * 0.5 * ad[1], 0.0};
+    v3_set(root, 0.0, side * 0.5 * R[R_bus_dim_C + 1], 0.0);
+    box(I, R[R_m_array], ad, c);
+    return 1;
+}
+
+/* remove a body (inertia about its CoM Ic, CoM r in C) from the running totals */
+static void remove_mass(double *m, double *mc, double *IO, double mb, const double *r, const double *Ic) {
+    *m -= mb;
+    v3_axpy(mc, -mb, r);
+    const double rr = v3_dot(r, r);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) IO[3 * i + j] -= mb * ((i == j ? rr : 0.0) - r[i] * r[j]) + (Ic ? Ic[3 * i + j] : 0.0);
+}
+
+/* rigid bus = Table 4 totals minus the moving slosh point masses at rest and
+ * the flexible wings at rest */
 static int rigid_bus(plant_t *p, rbi *I) {
     const double *R = p->R;
     double m = R[R_m_C], c[3], Itot[9];
@@ -56,16 +77,22 @@ static int rigid_bus(plant_t *p, rbi *I) {
     for (int i = 0; i < 9; i++) IO[i] = Itot[i];
     double mc[3];
     v3_scale(mc, c, m);
+    /* remove the moving masses about C (and add the total's parallel-axis term below) */
     for (int k = 0; k < n_slosh(p); k++) {
-        const double ms = R[R_m_slosh + k];
         double r[3];
         slosh_rest_point(p, k, r);
-        m -= ms;
-        v3_axpy(mc, -ms, r);
-        /* remove the point mass about C (and add the total's parallel-axis term below) */
-        const double rr = v3_dot(r, r);
-        for (int i = 0; i < 3; i++)
-            for (int j = 0; j < 3; j++) IO[3 * i + j] -= ms * ((i == j ? rr : 0.0) - r[i] * r[j]);
+        remove_mass(&m, mc, IO, R[R_m_slosh + k], r, NULL);
+    }
+    for (int s = 0; s < 2; s++) {
+        rbi W;
+        double root[3], r[3];
+        if (!wing(p, s, &W, root)) continue;
+        v3_add(r, root, W.c);
+        remove_mass(&m, mc, IO, W.m, r, W.Ic);
+    }
+    if (!(m > 0.0)) {
+        plant_error(p, "m_C (%g kg) must exceed the slosh masses and the two wings (2 m_array)", R[R_m_C]);
+        return -1;
     }
     const double M = R[R_m_C], cc = v3_dot(c, c);
     for (int i = 0; i < 3; i++)
@@ -78,7 +105,7 @@ static int rigid_bus(plant_t *p, rbi *I) {
     double L[9];
     memcpy(L, IO, sizeof L);
     if (chol_factor(L, 3) != 0) {
-        plant_error(p, "rigid bus inertia (I_C_C minus the slosh masses at their rest points) is not positive definite");
+        plant_error(p, "rigid bus inertia (I_C_C minus the slosh masses at their rest points and the wings) is not positive definite");
         return -1;
     }
     I->m = m;
@@ -155,6 +182,23 @@ static void build_slosh(plant_t *p) {
     }
 }
 
+/* chaser wings: hinge about x_C at the root on the +-y_C faces (lumped
+ * out-of-plane bending mode, as the target's panels) */
+static void build_arrays(plant_t *p) {
+    static const double ex[3] = {1, 0, 0};
+    for (int s = 0; s < 2; s++) {
+        rbi W;
+        double root[3];
+        p->k.array[s] = -1;
+        if (!wing(p, s, &W, root)) continue;
+        xform X;
+        xf_translation(&X, root);
+        const double d = fabs(W.c[1]), I_hinge = W.Ic[0] + W.m * d * d, w = 2.0 * M_PI * p->R[R_f_array];
+        p->k.array[s] = add_body(p, p->k.bus, p->I[I_flex_enabled] ? MB_REV : MB_FIXED, ex, &X, &W,
+                                 I_hinge * w * w, 2.0 * p->R[R_zeta_array] * w * I_hinge);
+    }
+}
+
 static void build_target(plant_t *p, int stacked) {
     const double *R = p->R;
     rbi I;
@@ -196,6 +240,7 @@ int plant_build_tree(plant_t *p, int stacked) {
     p->k.bus = add_body(p, -1, MB_FREE, NULL, NULL, &bus, 0.0, 0.0);
     build_arm(p);
     build_slosh(p);
+    build_arrays(p);
     build_target(p, stacked);
     if (mb_finalize(&p->mb) != 0) {
         plant_error(p, "internal: multibody tree too large or malformed");

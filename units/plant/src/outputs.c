@@ -115,6 +115,8 @@ int plant_outputs(plant_t *p) {
         }
         const int pb = p->k.panel[t2];
         R[R_theta_flex + t2] = (pb >= 0 && m->b[pb].nq == 1) ? q[m->b[pb].iq] : 0.0;
+        const int wb = p->k.array[t2];
+        R[R_theta_array + t2] = (wb >= 0 && m->b[wb].nq == 1) ? q[m->b[wb].iq] : 0.0;
     }
 
     mb_point(k, c, (double[3]){0, 0, 0}, NULL, v_N);

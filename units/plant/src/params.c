@@ -96,6 +96,9 @@ int plant_validate(plant_t *p) {
     CHECK(spd_inertia(p, R_I_C_C, "I_C_C"));
     CHECK(positive(p, R_bus_dim_C, 3, "bus_dim_C"));
     CHECK(non_negative(p, R_array_dim_C, 3, "array_dim_C"));
+    CHECK(non_negative(p, R_m_array, 1, "m_array"));
+    CHECK(positive(p, R_f_array, 1, "f_array"));
+    CHECK(non_negative(p, R_zeta_array, 1, "zeta_array"));
     CHECK(non_negative(p, R_l_arm, 5, "l_arm"));
     CHECK(positive(p, R_l_arm + 1, 2, "l_arm (l1, l2)"));
     CHECK(positive(p, R_m_link, 7, "m_link"));

@@ -18,7 +18,7 @@ enum { CAPTURE_OPEN = 0, CAPTURE_DONE = 1, CAPTURE_REFUSED_DISTANCE = 2, CAPTURE
 
 typedef struct {
     /* body indices in the tree (-1 when absent) */
-    int bus, link[7], slosh[2], target, panel[2];
+    int bus, link[7], slosh[2], array[2], target, panel[2];
     double l_ee;            /* E offset along z of body 7 */
     double slosh_L[2];      /* pendulum lengths g0 / (2 pi f_slosh)^2 */
     double r_Fcom_C[3];     /* point where F_C acts and tau_C is taken about: the nominal bus CoM r_Cnom_C */
