@@ -21,6 +21,7 @@ from proxops.units.common.nominal import ANG, JNT, LIN, NominalModel
 
 from . import law
 from .law import ComputedTorqueLaw, Gains
+from .split import SplitConfig, TorqueSplit
 
 __all__ = ["ControllerConfig", "Controller", "Commands", "Estimates", "InvalidEstimate",
            "Reference", "REFERENCE_PORTS"]
@@ -37,6 +38,7 @@ class ControllerConfig:
     gains_B: Gains
     rw_torque_limit_Nm: float
     thrusters_in_phase_b: bool = False
+    split: SplitConfig = SplitConfig()
 
 
 # reference inputs the combined law reads (the EE references are not used: the
@@ -90,11 +92,14 @@ class Controller:
         self.config = config
         self.model_A = NominalModel(config.chaser)
         self.law_A = ComputedTorqueLaw(self.model_A)
+        self.split = TorqueSplit(config.rw_torque_limit_Nm, config.split)
         self.reset()
 
     def reset(self) -> None:
-        """Forget the post-capture model (built again at the next switch)."""
+        """Forget the post-capture model (built again at the next switch) and the
+        split's thruster/dump flags."""
         self.law_B = None
+        self.split.reset()
 
     # -- public ---------------------------------------------------------------
     def discrete_stability_warnings(self, dt_s: float) -> list[str]:
@@ -117,29 +122,31 @@ class Controller:
         return Commands(F_cmd_C=z3, tau_cmd_C=z3, tau_rw_cmd_C=z3, tau_q_cmd=np.zeros(7),
                         M_cmd_C=z3).as_ports()
 
-    def initial(self, t_s: float, est: Estimates, ref: Reference) -> Commands:
+    def initial(self, t_s: float, est: Estimates, ref: Reference, h_rw_C=None) -> Commands:
         """Time-zero commands (with references where the system is, only the
         compensation terms Ĉ are commanded)."""
-        return self.step(t_s, 0.0, est, ref)
+        return self.step(t_s, 0.0, est, ref, h_rw_C)
 
-    def step(self, t_s: float, dt_s: float, est: Estimates, ref: Reference) -> Commands:
+    def step(self, t_s: float, dt_s: float, est: Estimates, ref: Reference,
+             h_rw_C=None) -> Commands:
         """Commands valid from t_s + dt_s, from estimates valid at t_s and the
-        guidance references valid at t_s + dt_s."""
+        guidance references valid at t_s + dt_s; ``h_rw_C`` (N m s, the wheels'
+        momentum) drives the split's momentum management."""
         if ref.phase == Phase.POST_CAPTURE:
             if self.law_B is None:
                 self._enter_post_capture(est)
-            return self._post_capture_law(est, ref)
-        return self._approach_law(est, ref)
+            return self._post_capture_law(est, ref, h_rw_C)
+        return self._approach_law(est, ref, h_rw_C)
 
     # -- phase A and capture --------------------------------------------------
-    def _approach_law(self, est: Estimates, ref: Reference) -> Commands:
+    def _approach_law(self, est: Estimates, ref: Reference, h_rw_C=None) -> Commands:
         g = self.config.gains_A
         x = est.base
         a_w = law.attitude_virtual_input(x, ref.base, g)
         a_v = law.position_virtual_input(x, ref.base, g)
         a_q = law.joint_virtual_input(est.q_rad, est.qd_rad_s, ref.q_d, ref.qd_d, ref.qdd_d, g)
         gen = self.law_A.generalised_forces(x, est.q_rad, est.qd_rad_s, a_v, a_w, a_q)
-        return self._commands(gen, thrusters=True)
+        return self._commands(gen, True, h_rw_C)
 
     # -- phase B ----------------------------------------------------------------
     def _enter_post_capture(self, est: Estimates) -> None:
@@ -152,7 +159,7 @@ class Controller:
         stacked = NominalModel(self.config.chaser, self.config.target, r_T_E, q_E_T)
         self.law_B = ComputedTorqueLaw(stacked)
 
-    def _post_capture_law(self, est: Estimates, ref: Reference) -> Commands:
+    def _post_capture_law(self, est: Estimates, ref: Reference, h_rw_C=None) -> Commands:
         g = self.config.gains_B
         a_w = law.attitude_virtual_input(est.base, ref.base, g)
         a_q = law.joint_virtual_input(est.q_rad, est.qd_rad_s, ref.q_d, ref.qd_d, ref.qdd_d, g)
@@ -161,13 +168,13 @@ class Controller:
         limit = None if self.config.thrusters_in_phase_b else self.config.rw_torque_limit_Nm
         gen = self.law_B.generalised_forces_no_force_rows(est.base, est.q_rad, est.qd_rad_s,
                                                           a_w, a_q, base_moment_limit_Nm=limit)
-        return self._commands(gen, thrusters=self.config.thrusters_in_phase_b)
+        return self._commands(gen, self.config.thrusters_in_phase_b, h_rw_C)
 
     # -- helpers ------------------------------------------------------------------
-    def _commands(self, gen: np.ndarray, thrusters: bool) -> Commands:
+    def _commands(self, gen: np.ndarray, thrusters: bool, h_rw_C=None) -> Commands:
         cfg = self.config
         F_C = gen[LIN].copy()
         M_C = law.torque_about_com(gen[ANG], F_C, cfg.chaser.r_Ccom_C)
-        tau_rw, tau_thr = law.split_base_torque(M_C, cfg.rw_torque_limit_Nm, thrusters)
+        tau_rw, tau_thr = self.split.split(M_C, thrusters, h_rw_C)
         return Commands(F_cmd_C=F_C, tau_cmd_C=tau_thr, tau_rw_cmd_C=tau_rw,
                         tau_q_cmd=gen[JNT].copy(), M_cmd_C=M_C)

@@ -1,4 +1,4 @@
-"""Combined computed-torque law (paper §3.3, Eq. 1) and the base torque split.
+"""Combined computed-torque law (paper §3.3, Eq. 1); the base torque split is :mod:`.split`.
 
     [M_C; F_C; τ] = Ĉ(q, ω, v, q̇) + Ĥ(q) [a_ω; a_v; a_q]          (paper order)
 
@@ -139,16 +139,6 @@ def torque_about_com(M_C, F_C, r_Ccom_C) -> np.ndarray:
     return np.asarray(M_C) - quat.cross(r_Ccom_C, F_C)
 
 
-def split_base_torque(M_C, rw_limit_Nm: float, thrusters_allowed: bool = True):
-    """(τ_rw, τ_thr): the wheels take each axis up to their torque limit, the
-    thrusters the rest (or nothing when not allowed, e.g. post-capture)."""
-    M_C = np.asarray(M_C, dtype=float)
-    # maximum/minimum: what np.clip computes, without its dispatch overhead
-    tau_rw = np.minimum(np.maximum(M_C, -rw_limit_Nm), rw_limit_Nm)
-    tau_thr = M_C - tau_rw if thrusters_allowed else np.zeros(3)
-    return tau_rw, tau_thr
-
-
 __all__ = ["ANG", "JNT", "LIN", "Gains", "BaseState", "BaseReference",
            "attitude_virtual_input", "position_virtual_input", "joint_virtual_input",
-           "ComputedTorqueLaw", "torque_about_com", "split_base_torque"]
+           "ComputedTorqueLaw", "torque_about_com"]

@@ -16,6 +16,21 @@ from proxops.units.common.nominal import (arm_parameters, body_parameters, chase
 
 from .controller import Controller, ControllerConfig, Estimates, InvalidEstimate, Reference
 from .law import Gains
+from .split import SplitConfig
+
+# the SplitConfig fields (units/control/split.py) as FMU parameters; defaults 0:
+# the plain clip, no momentum management
+_SPLIT_PARAMS = (
+    ("thr_torque_on_Nm", "N.m",
+     "excess over the wheel limit above which an axis's thrusters engage (dead band)"),
+    ("thr_torque_off_Nm", "N.m",
+     "excess at or below which an engaged axis's thrusters release (<= thr_torque_on_Nm)"),
+    ("rw_dump_on_Nms", "N.m.s",
+     "wheel momentum per axis that starts a momentum dump (0: no momentum management)"),
+    ("rw_dump_off_Nms", "N.m.s", "wheel momentum per axis that ends the dump"),
+    ("rw_dump_torque_Nm", "N.m",
+     "wheel torque that unloads the wheels during a dump (the thrusters take the opposite)"),
+)
 
 _GAIN_FIELDS = ("kp_att", "kp_pos", "kp_joint", "kd_att", "kd_pos", "kd_joint")
 _GAIN_UNITS = {"kp": "1/s2", "kd": "1/s"}
@@ -30,6 +45,8 @@ def _parameters() -> list[Param]:
         Param("thrusters_in_phase_b", False, type="Boolean",
               description="allow thruster torque post-capture (paper: wheels only)"),
     ]
+    params += [Param(name, 0.0, unit=unit, min=0.0, description=text)
+               for name, unit, text in _SPLIT_PARAMS]
     for phase, table in (("A", "Table 6"), ("B", "Table 9")):
         for f in _GAIN_FIELDS:
             params.append(Param(f"{f}_{phase}", [0.0] * _GAIN_SIZES[f.split("_")[1]],
@@ -45,14 +62,15 @@ def config_from_parameters(p) -> ControllerConfig:
     return ControllerConfig(
         chaser=chaser_from_parameters(p), target=target_from_parameters(p),
         gains_A=gains["A"], gains_B=gains["B"],
-        rw_torque_limit_Nm=float(p.rw_torque_limit_Nm), thrusters_in_phase_b=bool(p.thrusters_in_phase_b))
+        rw_torque_limit_Nm=float(p.rw_torque_limit_Nm), thrusters_in_phase_b=bool(p.thrusters_in_phase_b),
+        split=SplitConfig(**{name: float(getattr(p, name)) for name, _u, _t in _SPLIT_PARAMS}))
 
 
 class ControlSlave(UnitSlave):
     slot = "control"
     parameters = _parameters()
-    # pinocchio models are rebuilt, not copied: FMU state get/set is not offered
-    can_get_set_state = False
+    # FMU state: the split's flags and the post-capture model (pinocchio models
+    # deep-copy and pickle)
 
     def setup(self, p):
         try:
@@ -74,11 +92,12 @@ class ControlSlave(UnitSlave):
         except InvalidEstimate:
             self.controller.reset()
             return self.controller.idle()
-        return self.controller.initial(t, est, ref).as_ports()
+        return self.controller.initial(t, est, ref, u["h_rw_C"]).as_ports()
 
     def step(self, t, dt, u):
         if not self._warned_dt:
             self._warned_dt = True
             for msg in self.controller.discrete_stability_warnings(dt):
                 self.warn(msg)
-        return self.controller.step(t, dt, Estimates.from_ports(u), Reference.from_ports(u)).as_ports()
+        return self.controller.step(t, dt, Estimates.from_ports(u), Reference.from_ports(u),
+                                    u["h_rw_C"]).as_ports()

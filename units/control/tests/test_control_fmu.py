@@ -138,6 +138,13 @@ def test_scenario_values_leave_no_placeholder(unit):
     assert not any(status >= 1 for status, _ in unit.messages)
 
 
+def test_a_release_threshold_above_the_engage_threshold_is_reported_by_name(unit):
+    unit.set("thr_torque_on_Nm", 0.01)
+    unit.set("thr_torque_off_Nm", 0.02)
+    unit.initialise(**_estimates())
+    assert any(status == 3 and "thr_torque_off_Nm" in msg for status, msg in unit.messages)
+
+
 def test_non_finite_estimate_is_an_error_naming_the_input(unit):
     inputs = _estimates()
     unit.initialise(**inputs)
@@ -176,3 +183,33 @@ def test_a_reference_that_never_arrives_is_an_error_at_the_first_step(unit):
     with pytest.raises(FMICallException):
         unit.step(0.0, 0.02)
     assert any(status == 3 and "q_O_C_ref" in msg for status, msg in unit.messages)
+
+
+def test_fmu_state_round_trip_keeps_the_split_state_and_the_stacked_model(unit):
+    """getFMUstate/serialize/setFMUstate: the split's hysteresis flags, and the
+    post-capture model built after the snapshot, are restored, so a replay
+    gives the same commands bit for bit."""
+    unit.set("thr_torque_on_Nm", 0.01)
+    inputs = _estimates(w_TO_T=SC2.target.w_TO_T0.tolist())
+    inputs["w_CO_C_est"] = [0.0, 0.01, -0.005]     # the bus turning: the law asks for torque
+    refs = Guidance(GuidanceConfig.preset("sc2")).initial(0.0, Estimates.from_ports(inputs)).as_ports()
+    unit.initialise(**inputs)
+    _set_refs(unit, dict(refs, phase=0))
+    for k in range(5):
+        unit.step(0.02 * k, 0.02)
+    slave = unit.slave
+    blob = slave.serializeFMUstate(slave.getFMUstate())
+
+    def replay():
+        out = []
+        for k, phase in ((5, 0), (6, 0), (7, 2), (8, 2)):
+            unit.set("phase", phase)
+            unit.step(0.02 * k, 0.02)
+            out.append([unit.get(port, n) for port, n in COMMANDS])
+        return out
+
+    first = replay()
+    assert any(max(abs(x) for x in step[1]) > 0.0 for step in first[:2])   # thruster torque in A
+    slave.setFMUstate(slave.deSerializeFMUstate(blob))
+    assert replay() == first
+    assert not any(status >= 3 for status, _ in unit.messages)

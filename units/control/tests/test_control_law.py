@@ -103,12 +103,7 @@ def test_post_capture_law_has_no_force_and_still_delivers_attitude_and_joint_acc
     np.testing.assert_allclose(acc[JNT], a_q, atol=1e-9)
 
 
-def test_torque_split_fills_the_wheels_first():
-    tau_rw, tau_thr = law.split_base_torque([0.02, -0.3, 0.07], rw_limit_Nm=0.05)
-    np.testing.assert_allclose(tau_rw, [0.02, -0.05, 0.05])
-    np.testing.assert_allclose(tau_thr, [0.0, -0.25, 0.02])
-    tau_rw, tau_thr = law.split_base_torque([0.02, -0.3, 0.07], 0.05, thrusters_allowed=False)
-    np.testing.assert_allclose(tau_thr, 0.0)
+def test_moment_about_the_com():
     np.testing.assert_allclose(law.torque_about_com([0, 0, 1.0], [1.0, 0, 0], [0, 0.5, 0]),
                                [0.0, 0.0, 1.5])
 
