@@ -87,6 +87,8 @@ class ControlSlave(UnitSlave):
         # before the navigation's and the guidance's outputs exist (zero
         # quaternions): answer "nothing commanded" until both are usable.
         try:
+            if not u["tc_valid"]:
+                raise InvalidEstimate("no target-relative estimate yet")
             est = Estimates.from_ports(u)
             ref = Reference.from_ports(u)
         except InvalidEstimate:
@@ -95,6 +97,11 @@ class ControlSlave(UnitSlave):
         return self.controller.initial(t, est, ref, u["h_rw_C"]).as_ports()
 
     def step(self, t, dt, u):
+        if not u["tc_valid"]:
+            # no target-relative estimate yet: acting on the GNSS-based one (metres
+            # off) would ask the thrusters for tens of N
+            self.controller.reset()
+            return self.controller.idle()
         if not self._warned_dt:
             self._warned_dt = True
             for msg in self.controller.discrete_stability_warnings(dt):

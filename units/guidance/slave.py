@@ -85,6 +85,8 @@ class GuidanceSlave(UnitSlave):
         # "no reference yet" and take the references from the first usable
         # estimates (here on a later round, else at the first step).
         try:
+            if not u["tc_valid"]:
+                raise InvalidEstimate("no target-relative estimate yet")
             est = Estimates.from_ports(u, who="guidance")
         except InvalidEstimate:
             self.guidance.reset()
@@ -92,4 +94,9 @@ class GuidanceSlave(UnitSlave):
         return self.guidance.initial(t, est).as_ports()
 
     def step(self, t, dt, u):
+        if not u["tc_valid"]:
+            # the references start from the first target-relative estimate: one
+            # taken from the GNSS-based estimate would be metres off
+            self.guidance.reset()
+            return self.guidance.idle()
         return self.guidance.step(t, dt, Estimates.from_ports(u, who="guidance")).as_ports()

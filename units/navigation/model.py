@@ -69,6 +69,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("orbit_arg_latitude0_rad", float(SC2.orbit.arg_latitude0_rad), "rad", "argument of latitude at t = 0"),
     # chaser / target
     ParamSpec("m_C_kg", _M_TOTAL, "kg", "chaser mass (bus + arm) that turns F_cmd_C into the CW input"),
+    ParamSpec("F_max_N", 0.0, "N", "force the thrusters deliver at most per axis of C: a larger F_cmd_C is scaled down (direction kept, as the thrusters' allocation does) before it drives the CW model; 0: no limit"),
     ParamSpec("I_T", _l(_TG.inertia_T), "kg.m2", "target inertia about its CoM in T, row-major 3x3 (Eq. 7)"),
     ParamSpec("target_rate_model", RATE_EULER, None, "0: constant target rate (Eq. 6, SC1); 1: Euler's equations (Eq. 7, SC2)"),
     ParamSpec("chaser_position_source", 0, None, "0: chaser placed from the T/C estimate w.r.t. the target at r_T_O_nominal; 1: GNSS"),
@@ -188,6 +189,9 @@ def scenario_parameters(name: str) -> dict:
         # Table 9 rate gains (up to 2.79 1/s) want 28 rad/s, SC2's (0.04 1/s) keep 3
         "rate_acc_psd": RATE_ACC_PSD_3_RAD_S,
         "rate_acc_psd_captured": 1.4926e-6 if name == "sc1" else RATE_ACC_PSD_3_RAD_S,
+        # four thrusters push along each axis of C: 10 N (SC1) / 1 N (SC2) each
+        # (units/thrusters/README.md)
+        "F_max_N": 40.0 if name == "sc1" else 4.0,
     }
 
 
@@ -264,8 +268,9 @@ class Navigation:
                                 P0=np.diag([0.1 ** 2] * 3 + [(0.1 * DEG) ** 2] * 3))
         self.att.b_C = np.asarray(p.init_gyro_bias_C, float).copy()
         self.rate = RateFilter(p.rate_acc_psd, p.gyro_arw_psd, p.gyro_sample_time_s)
-        if p.rate_acc_psd_captured < 0.0 or not np.isfinite(p.rate_acc_psd_captured):
-            raise ValueError(f"navigation parameter rate_acc_psd_captured must be >= 0, got {p.rate_acc_psd_captured}")
+        for name in ("rate_acc_psd_captured", "F_max_N"):
+            if not (np.isfinite(getattr(p, name)) and getattr(p, name) >= 0.0):
+                raise ValueError(f"navigation parameter {name} must be >= 0, got {getattr(p, name)}")
         self.orb = OrbitalKF(OrbitalConfig(sigma_acc=np.sqrt(p.orbit_acc_psd), sigma_r=p.gnss_sigma_r,
                                            sigma_v=p.gnss_sigma_v, **gate), self.orbit)
         self.nis = {name: NisStatistic() for name in ("cs", "as", "st")}
@@ -301,7 +306,13 @@ class Navigation:
         return quat.normalize(quat.mul(quat.conj(self.orbit.q_I_O(t)), self.att.q_I_C))
 
     def _accel(self, u, q_O_C) -> tuple[np.ndarray, np.ndarray]:
-        a_O = quat.rotate(q_O_C, _vector(u, "F_cmd_C", 3) / self.p.m_C_kg)
+        F_C = _vector(u, "F_cmd_C", 3)
+        # the CW model is driven by what the thrusters can deliver, not by a
+        # command they saturate on (an estimate far off asks for tens of N)
+        worst = float(np.max(np.abs(F_C)))
+        if self.p.F_max_N > 0.0 and worst > self.p.F_max_N:
+            F_C = F_C * (self.p.F_max_N / worst)
+        a_O = quat.rotate(q_O_C, F_C / self.p.m_C_kg)
         return a_O, R_H_O @ a_O
 
     # ---------------------------------------------------------------- measurements

@@ -213,3 +213,22 @@ def test_fmu_state_round_trip_keeps_the_split_state_and_the_stacked_model(unit):
     slave.setFMUstate(slave.deSerializeFMUstate(blob))
     assert replay() == first
     assert not any(status >= 3 for status, _ in unit.messages)
+
+
+def test_nothing_is_commanded_until_the_target_relative_fix(unit):
+    """tc_valid false: idle commands (no error, even on idle references); true:
+    the law acts."""
+    inputs = _estimates()
+    refs = Guidance(GuidanceConfig.preset("sc2")).initial(0.0, Estimates.from_ports(inputs)).as_ports()
+    refs["r_C_O_ref"] = refs["r_C_O_ref"] + [0.5, 0.0, 0.0]   # the bus 0.5 m off its reference
+    unit.initialise(**inputs, tc_valid=False)
+    _set_refs(unit, {k: v for k, v in Guidance.idle().items()})
+    unit.step(0.0, 0.02)
+    _set_refs(unit, refs)
+    unit.step(0.02, 0.02)
+    for port, n in COMMANDS:
+        assert unit.get(port, n) == [0.0] * n, port
+    unit.set("tc_valid", True)
+    unit.step(0.04, 0.02)
+    assert np.max(np.abs(unit.get("F_cmd_C", 3))) > 0.0
+    assert not any(status >= 3 for status, _ in unit.messages)

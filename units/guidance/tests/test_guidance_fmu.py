@@ -169,3 +169,21 @@ def test_behaviour_checks_catch_a_wayward_guidance(tmp_path):
     assert not report.passed
     assert any("holds_the_rest_pose" in m and "joints" in m for m in failed), failed
     assert any("reaches_the_grasp_point" in m and "gripper" in m for m in failed), failed
+
+
+def test_no_reference_until_the_target_relative_fix_then_from_that_estimate(unit):
+    """Before the navigation's first target-relative fix (tc_valid false) the
+    guidance gives "no reference" (zero attitude quaternions); the bus hold is
+    taken from the first valid estimate, not from the ones before it."""
+    inputs = _estimates()
+    unit.initialise(**inputs, tc_valid=False)
+    assert unit.get("q_O_C_ref", 4) == [0.0] * 4
+    unit.set("r_C_O_est", [-4.0, 1.0, 2.0])          # the GNSS-based estimate, metres off
+    unit.step(0.0, 0.1)
+    assert unit.get("q_O_C_ref", 4) == [0.0] * 4
+    unit.set("r_C_O_est", inputs["r_C_O_est"])
+    unit.set("tc_valid", True)
+    unit.step(0.1, 0.1)
+    assert unit.get("r_C_O_ref", 3) == inputs["r_C_O_est"]
+    assert unit.get("q_O_C_ref", 4) != [0.0] * 4
+    assert not any(status >= 3 for status, _ in unit.messages)

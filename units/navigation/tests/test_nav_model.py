@@ -91,6 +91,23 @@ def test_before_the_first_frame_gnss_places_the_chaser():
     assert np.all(outs[-1]["P_r_C_O"] < 1e-3)
 
 
+def test_the_cw_model_takes_the_force_the_thrusters_can_deliver():
+    """A command beyond what the thrusters give (an estimate far off asks for
+    tens of N) drives the CW model with the deliverable force, scaled down with
+    its direction kept; below the limit the command is used as it is."""
+    p = default_parameters(F_max_N=4.0)
+    q = np.array([0.9, 0.1, -0.3, 0.2]) / np.linalg.norm([0.9, 0.1, -0.3, 0.2])
+    limited, free = Navigation(p), Navigation(default_parameters())
+    a_lim, _ = limited._accel({"F_cmd_C": np.array([40.0, -10.0, 5.0])}, q)
+    a_ref, _ = free._accel({"F_cmd_C": np.array([4.0, -1.0, 0.5])}, q)
+    np.testing.assert_allclose(a_lim, a_ref, rtol=1e-15, atol=1e-18)
+    a_small, _ = limited._accel({"F_cmd_C": np.array([3.0, -1.0, 0.5])}, q)
+    a_free, _ = free._accel({"F_cmd_C": np.array([3.0, -1.0, 0.5])}, q)
+    np.testing.assert_array_equal(a_small, a_free)
+    with pytest.raises(ValueError, match="F_max_N"):
+        Navigation(default_parameters(F_max_N=-1.0))
+
+
 def test_body_camera_outage_coasts_and_recovers():
     p = default_parameters()
     inputs, truths = syn.scene(p, syn.SceneConfig(cs_outage_s=(20.0, 32.0), as_from_s=1e9),
