@@ -190,9 +190,9 @@ def test_fmu_state_round_trip_keeps_the_split_state_and_the_stacked_model(unit):
     post-capture model built after the snapshot, are restored, so a replay
     gives the same commands bit for bit."""
     unit.set("thr_torque_on_Nm", 0.01)
-    inputs = _estimates(w_TO_T=SC2.target.w_TO_T0.tolist())
+    inputs = _estimates(w_TO_T=SC2.w_TO_T0.tolist())
     inputs["w_CO_C_est"] = [0.0, 0.01, -0.005]     # the bus turning: the law asks for torque
-    refs = Guidance(GuidanceConfig.preset("sc2")).initial(0.0, Estimates.from_ports(inputs)).as_ports()
+    refs = Guidance(guidance_config("sc2")).initial(0.0, Estimates.from_ports(inputs)).as_ports()
     unit.initialise(**inputs)
     _set_refs(unit, dict(refs, phase=0))
     for k in range(5):
@@ -219,7 +219,7 @@ def test_nothing_is_commanded_until_the_target_relative_fix(unit):
     """tc_valid false: idle commands (no error, even on idle references); true:
     the law acts."""
     inputs = _estimates()
-    refs = Guidance(GuidanceConfig.preset("sc2")).initial(0.0, Estimates.from_ports(inputs)).as_ports()
+    refs = Guidance(guidance_config("sc2")).initial(0.0, Estimates.from_ports(inputs)).as_ports()
     refs["r_C_O_ref"] = refs["r_C_O_ref"] + [0.5, 0.0, 0.0]   # the bus 0.5 m off its reference
     unit.initialise(**inputs, tc_valid=False)
     _set_refs(unit, {k: v for k, v in Guidance.idle().items()})
