@@ -46,7 +46,8 @@ def test_validates_and_fits_the_control_slot(fmu):
 
 def test_lacks_exactly_the_optional_inputs_it_does_not_read(fmu):
     """A law without an optional input is wired without it: this one has no
-    target or grasp-point estimates and no joint acceleration reference."""
+    target or grasp-point estimates, no joint acceleration reference, no wheel
+    momentum and no fix flag."""
     from proxops.units.control_decoupled import law
     names = {v.name for v in read_model_description(str(fmu)).modelVariables}
     contract = find_contract("control")
