@@ -442,7 +442,7 @@ def bench_all(quick: bool = False, declared: dict | None = None) -> dict:
         buf = io.StringIO()
         try:
             with contextlib.redirect_stdout(buf):
-                value = ep.load()([])
+                value = _call_unit_benchmark(ep, [])
             res[f"unit_{ep.name}"] = {"printed": buf.getvalue(), "value": value}
         except (Exception, SystemExit) as exc:  # a unit benchmark that cannot run here is reported
             res[f"unit_{ep.name}"] = {"error": f"{type(exc).__name__}: {exc}"}
@@ -502,13 +502,25 @@ def _print_scaling(sc: dict) -> None:
     print(f"  scaling efficiency with 2 workers: {sc['scaling_efficiency_2_workers']:.2f}")
 
 
+def compose_scenario(ref: str) -> dict:
+    """A scenario (name or file) composed and expanded, for a unit's benchmark:
+    units read their scenario data through this, never the files themselves."""
+    from .compose import compose_file
+    from .runner import find_scenario
+    return compose_file(find_scenario(ref))
+
+
+def _call_unit_benchmark(ep, argv: list):
+    return ep.load()(argv, compose=compose_scenario)
+
+
 def _unit_benchmark(name, rest) -> int:
     from importlib.metadata import entry_points
     eps = {ep.name: ep for ep in entry_points(group="proxops.bench")}
     if name not in eps:
         raise SystemExit(f"error: no benchmark '{name}' (known: master, scenario, "
                          f"{', '.join(sorted(eps))})")
-    out = eps[name].load()(list(rest))
+    out = _call_unit_benchmark(eps[name], list(rest))
     return out if isinstance(out, int) else 0
 
 

@@ -6,13 +6,14 @@ import os
 import cv2
 import numpy as np
 
-from proxops.units.camera import presets, testing
+from proxops.units.camera import testing
+from proxops.units.camera.tests import scenario_configs as cameras
 from proxops.units.camera.model import CameraModel
 from proxops.units.common import quaternion as quat
 
 
 def test_saved_frames_decode_to_the_quality_90_pixels_in_fewer_bytes(tmp_path):
-    model = CameraModel(presets.sc2_body(save_frames=True, frame_dir=str(tmp_path), frame_tag="cs"))
+    model = CameraModel(cameras.sc2_body(save_frames=True, frame_dir=str(tmp_path), frame_tag="cs"))
     p = testing.poses_for(model, np.array([-2.0, 0.05, 0.02]), np.zeros(3),
                           q_O_T=quat.from_axis_angle([0, 1, 0], 0.3))
     image, _ = model.capture(0.4, p)

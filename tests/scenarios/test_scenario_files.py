@@ -1,8 +1,7 @@
 """The SC1/SC2 scenario files (no simulation): they load, the nominal runs use
 real units and the benchmarks the ideal twins, each pair shares its metrics,
-requirements, plots and frames, and the values written out in the files agree
-with the unit presets they were taken from (the scenario is the single source of
-values at run time, so a drift between the two would go unnoticed otherwise)."""
+requirements, plots and frames, every unit gets its spacecraft data from the
+scenario, and the navigation models the cameras it reads."""
 import re
 
 import numpy as np
@@ -117,60 +116,36 @@ def test_every_consumer_reads_only_outputs_its_slot_contract_declares(name):
     assert not bad, bad
 
 
-def _structured(params: dict) -> dict:
-    """{'q0': [..]} -> {'q0[1]': .., ...} as the unit presets name them."""
-    out = {}
-    for k, v in params.items():
-        if isinstance(v, list):
-            out.update({f"{k}[{i + 1}]": x for i, x in enumerate(v)})
-        else:
-            out[k] = v
-    return out
+# the units whose spacecraft data every scenario supplies (each unit's SYSTEM_PARAMETERS)
+_SYSTEM_UNITS = {"navigation": "proxops.units.navigation.model", "camera": "proxops.units.camera.slave",
+                 "plant": "proxops.units.plant.variables"}
 
 
-@pytest.mark.parametrize("name", ["sc1_geo.toml", "sc1_geo_ideal.toml"])
-def test_sc1_values_agree_with_the_unit_presets(name):
-    from proxops.units.common import spacecraft
-    from proxops.units.plant.variables import preset_parameters as plant_preset
+@pytest.mark.parametrize("name", sorted(p.name for p in SCENARIOS.glob("*.toml")))
+def test_every_unit_gets_its_spacecraft_data_from_the_scenario(name):
+    """The units hold no spacecraft: a scenario that forgot an entry would run
+    on a unit's neutral default, so every instance of such a unit must set all of
+    its SYSTEM_PARAMETERS."""
+    import importlib
 
+    missing = []
+    for inst, spec in read(name)["instance"].items():
+        module = _SYSTEM_UNITS.get(spec["unit"])
+        if module:
+            params = spec.get("parameters", {})
+            missing += [f"{inst}.{p}" for p in importlib.import_module(module).SYSTEM_PARAMETERS
+                        if p not in params]
+    assert not missing, missing
+
+
+@pytest.mark.parametrize("name", [f for f in FILES if "ideal" not in f])
+def test_the_navigation_models_the_cameras_it_reads(name):
+    """The navigation's camera mountings and feature frames (its measurement
+    model) are the camera instances' own (navigation README)."""
     inst = read(name)["instance"]
-    plant = _structured(inst["plant"]["parameters"])
-    preset = plant_preset(spacecraft.SC1)
-    for key, value in plant.items():
-        if key in preset:
-            assert value == pytest.approx(preset[key]), f"plant.{key}"
-
-
-def test_sc1_navigation_agrees_with_its_preset_and_the_cameras():
-    from proxops.units.navigation.model import scenario_parameters
-
-    inst = read("sc1_geo.toml")["instance"]
     nav = inst["nav"]["parameters"]
-    preset = scenario_parameters("sc1")
-    for key, value in nav.items():
-        assert np.allclose(value, preset[key]), f"nav.{key}"
-    _cameras_match_navigation(inst, preset)
-
-
-def test_sc2_cameras_agree_with_the_navigation_defaults():
-    from proxops.units.navigation.model import scenario_parameters
-
-    _cameras_match_navigation(read("sc2_leo.toml")["instance"], scenario_parameters("sc2"))
-
-
-def _cameras_match_navigation(inst, nav_preset):
-    """The navigation's camera mountings and feature frames (its measurement model)
-    must be the camera instances' own (navigation README)."""
-    from fmpy import read_model_description
-
-    from proxops.units.build import build_unit
-
-    starts = {}
-    for v in read_model_description(str(build_unit("camera"))).modelVariables:
-        starts[v.name] = float(v.start) if v.start not in (None, "true", "false") else v.start
-    nav = {**nav_preset, **inst["nav"].get("parameters", {})}
     for cam, prefix in (("camera_cs", "cs_"), ("camera_as", "as_")):
-        params = inst[cam].get("parameters", {})
-        for field, size in (("r_S_B", 3), ("q_B_S", 4), ("r_F_T", 3), ("q_T_F", 4)):
-            value = params.get(field, [starts[f"{field}[{i + 1}]"] for i in range(size)])
-            assert np.allclose(value, nav[prefix + field]), f"{cam}.{field} vs nav.{prefix}{field}"
+        params = inst[cam]["parameters"]
+        for field in ("r_S_B", "q_B_S", "r_F_T", "q_T_F"):
+            assert np.allclose(params[field], nav[prefix + field], rtol=0, atol=1e-15), \
+                f"{cam}.{field} vs nav.{prefix}{field}"

@@ -3,7 +3,11 @@ statistics versus range for every marker set; table on stdout, PNG plot, and
 the fitted error model that camera_ideal uses (``--fit``), and one annotated
 sample frame per case (camera_views.png).
 
-    python -m proxops.units.camera.bench [--frames 25] [--out bench_out] [--fit] [--threads 1]
+    proxops bench camera [--frames 25] [--out bench_out] [--fit] [--threads 1]
+
+The four cameras are the paper scenarios' instances (CAMERAS): their spacecraft
+data and lens as the scenario files give them, every other setting at the
+unit's default.
 
 Without a prior every frame is an acquisition from scratch; "track" and the
 circles case get a prediction 3 deg / 1 cm off (what the navigation or the
@@ -31,17 +35,23 @@ import numpy as np
 
 from proxops.units.common import quaternion as quat
 
-from . import presets, testing
+from proxops.units.common.scenario_data import composer, instance_parameters
+
+from . import testing
 from .model import CameraModel
+from .slave import spacecraft_config
 from .vision import Prior
 
 DEG = np.pi / 180.0
+# the benchmark's cameras: (scenario, instance)
+CAMERAS = {"sc2_body": ("sc2-leo", "camera_cs"), "sc2_arm": ("sc2-leo", "camera_as"),
+           "sc1_body": ("sc1-geo", "camera_cs"), "sc1_arm": ("sc1-geo", "camera_as")}
 
 
 @dataclass(frozen=True)
 class Case:
     name: str
-    preset: str
+    camera: str  # a key of CAMERAS
     ranges_m: tuple[float, ...]
     view_deg: float  # half-range of the view angle about y_T
     about: str  # "target" (body cameras) or "feature" (arm cameras)
@@ -76,8 +86,17 @@ def _camera_placement(model: CameraModel, case: Case, d: float, rng):
     return camera_T, look_T
 
 
-def run_case(case: Case, n_frames: int, seed: int = 0) -> list[dict]:
-    model = CameraModel(presets.PRESETS[case.preset](seed=seed))
+def scenario_cameras(compose) -> dict:
+    """Instance parameters of every camera of CAMERAS, through the master's compose."""
+    composed = {}
+    for scenario, _ in CAMERAS.values():
+        if scenario not in composed:
+            composed[scenario] = composer(compose, scenario)(scenario)
+    return {name: instance_parameters(composed[sc], inst) for name, (sc, inst) in CAMERAS.items()}
+
+
+def run_case(case: Case, cameras: dict, n_frames: int, seed: int = 0) -> list[dict]:
+    model = CameraModel(spacecraft_config(cameras[case.camera], seed=seed))
     rng = np.random.default_rng(seed)
     rows = []
     for d in case.ranges_m:
@@ -121,7 +140,7 @@ def run_case(case: Case, n_frames: int, seed: int = 0) -> list[dict]:
     return rows
 
 
-SUN_CASES = (  # (case name, preset, range d [m], view half-angle [deg], about, prior)
+SUN_CASES = (  # (case name, camera, range d [m], view half-angle [deg], about, prior)
     ("sc2_aruco body", "sc2_body", 1.35, 20.0, "target", True),
     ("sc2_aruco arm", "sc2_arm", 0.4, 10.0, "feature", True),
     ("sc1_retro body", "sc1_body", 2.5, 8.0, "target", False),
@@ -129,7 +148,7 @@ SUN_CASES = (  # (case name, preset, range d [m], view half-angle [deg], about, 
 )
 
 
-def sun_sweep(angles_deg=(0, 30, 60, 75, 85, 95, 120, 150, 180), n_frames: int = 20, seed: int = 0,
+def sun_sweep(cameras: dict, angles_deg=(0, 30, 60, 75, 85, 95, 120, 150, 180), n_frames: int = 20, seed: int = 0,
               ambients=(0.12, 0.01)) -> list[dict]:
     """Detection rate and pose error versus the sun angle: the angle between the
     direction to the sun and the outward normal of the marked face (-x_T): 0 =
@@ -141,11 +160,11 @@ def sun_sweep(angles_deg=(0, 30, 60, 75, 85, 95, 120, 150, 180), n_frames: int =
     17 deg, earthshine ~ albedo (R_E / r)^2 ~ 0.007)."""
     from dataclasses import replace
     rows = []
-    for name, preset, d, view_deg, about, use_prior in SUN_CASES:
-        case = Case(name, preset, (d,), view_deg, about, use_prior)
+    for name, camera, d, view_deg, about, use_prior in SUN_CASES:
+        case = Case(name, camera, (d,), view_deg, about, use_prior)
         for amb, a in ((amb, a) for amb in ambients for a in angles_deg):
             th = np.deg2rad(a)
-            base = presets.PRESETS[preset](seed=seed)
+            base = spacecraft_config(cameras[camera], seed=seed)
             sun_T = np.array([-np.cos(th), 0.0, -np.sin(th)])
             model = CameraModel(replace(base, optics=replace(base.optics, sun_dir_O=sun_T, ambient=amb)))
             rng = np.random.default_rng(seed)
@@ -236,7 +255,7 @@ def plot(rows: list[dict], path: str) -> None:
     fig.savefig(path, dpi=110)
 
 
-def sample_views(path: str, seed: int = 0) -> None:
+def sample_views(path: str, cameras: dict, seed: int = 0) -> None:
     """One annotated frame per case at its second range (debug overlay:
     used image points and the measured axes of F), tiled into one PNG."""
     import cv2
@@ -245,7 +264,7 @@ def sample_views(path: str, seed: int = 0) -> None:
     for case in CASES:
         if case.name.endswith("track"):
             continue
-        model = CameraModel(presets.PRESETS[case.preset](seed=seed))
+        model = CameraModel(spacecraft_config(cameras[case.camera], seed=seed))
         rng = np.random.default_rng(seed)
         camera_T, look_T = _camera_placement(model, case, case.ranges_m[1], rng)
         _, m = model.capture(0.0, testing.poses_for(model, camera_T, look_T))
@@ -259,8 +278,8 @@ def sample_views(path: str, seed: int = 0) -> None:
     cv2.imwrite(path, np.vstack(rows))
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m proxops.units.camera.bench", description=__doc__.split("\n")[0])
+def main(argv=None, compose=None) -> int:
+    ap = argparse.ArgumentParser(prog="proxops bench camera", description=__doc__.split("\n")[0])
     ap.add_argument("--frames", type=int, default=25, help="frames per range (default 25)")
     ap.add_argument("--out", default="bench_out", help="folder for camera_bench.png")
     ap.add_argument("--seed", type=int, default=0)
@@ -271,18 +290,19 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     import cv2
     cv2.setNumThreads(args.threads)
+    cameras = scenario_cameras(compose)
     t0 = time.perf_counter()
     if args.sun_sweep:
-        print_sun_table(sun_sweep(n_frames=args.frames, seed=args.seed))
+        print_sun_table(sun_sweep(cameras, n_frames=args.frames, seed=args.seed))
         print(f"\n({time.perf_counter() - t0:.1f} s)")
         return 0
-    rows = [r for case in CASES for r in run_case(case, args.frames, args.seed)]
+    rows = [r for case in CASES for r in run_case(case, cameras, args.frames, args.seed)]
     print_table(rows)
     os.makedirs(args.out, exist_ok=True)
     path = os.path.join(args.out, "camera_bench.png")
     plot(rows, path)
     views = os.path.join(args.out, "camera_views.png")
-    sample_views(views, args.seed)
+    sample_views(views, cameras, args.seed)
     print(f"\nplot: {path}, sample frames: {views}   ({time.perf_counter() - t0:.1f} s)")
     if args.fit:
         print("\nerror model sigma(d) = sigma(1 m) * d**k  (per S axis; position m, attitude rad)")

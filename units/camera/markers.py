@@ -1,8 +1,8 @@
 """Target geometry and fiducial marker sets seen by the camera (paper §4).
 
 Everything here is expressed in the target body frame T (origin at the target
-CoM, which is the bus centre; panels on beams along +-y_T, panel plane x-y,
-following units/common/spacecraft.py). The renderer draws these features and the
+CoM, which is the bus centre; panels on beams along +-y_T, panel plane x-y, as
+the plant builds them, units/plant/README.md). The renderer draws these features and the
 vision pipeline matches detections against the *same* tables, so the camera
 never has two copies of the geometry.
 
@@ -12,7 +12,7 @@ Marker sets (Integer parameter ``marker_set``):
                   face not hosting a panel (-x, +x, -z, +z; ids 0..3) and one 5 cm
                   marker (id 4) on the -x_T face next to the grapple fixture
                   (on -x_T "up" = +y_T; just clear of the big marker when the
-                  fixture is at the face centre, as in spacecraft.py).
+                  fixture is at the face centre, as in both scenarios).
 2 ``sc1_retro``   SC1 body camera: ten retroreflectors on the -x_T face, nine in
                   the face plane at irregular positions (so that the convex hull
                   identifies them, see vision.py) and one on a post out of plane.
@@ -24,7 +24,7 @@ quiet zone of one cell surrounds it on the target.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -69,11 +69,11 @@ class Face:
 
 @dataclass(frozen=True)
 class TargetGeometry:
-    """Bus box and the two panels (SC2 defaults, paper Table 4)."""
+    """Bus box and the two panels (the scenario's target, no default)."""
 
-    bus_size_m: np.ndarray = field(default_factory=lambda: np.array([1.0, 1.0, 1.0]))
-    panel_size_m: np.ndarray = field(default_factory=lambda: np.array([1.0, 1.0]))  # along x_T, y_T
-    beam_length_m: float = 0.5
+    bus_size_m: np.ndarray
+    panel_size_m: np.ndarray  # along x_T, y_T; 0 = no panels
+    beam_length_m: float
 
     def __post_init__(self):
         bus = np.asarray(self.bus_size_m, dtype=float)

@@ -28,22 +28,19 @@ from .geometry import LatencyQueue, Poses, camera_from_target, feature_in_camera
 from . import render as rd
 from . import vision as vs
 
-def _v(values) -> np.ndarray:
-    return np.array(values, dtype=float)
-
-
 @dataclass(frozen=True)
 class CameraConfig:
-    """Every setting of one camera instance (SC2 body-camera defaults)."""
+    """Every setting of one camera instance. The mounting, feature frame, grapple,
+    marker set and target geometry have no default: they are the scenario's."""
 
-    r_S_B: np.ndarray = field(default_factory=lambda: _v([0.65, 0.3, 0.0]))
-    q_B_S: np.ndarray = field(default_factory=lambda: quat.from_axis_angle([0, 1, 0], np.pi / 2))
-    r_F_T: np.ndarray = field(default_factory=lambda: _v([-0.5, 0.0, 0.0]))
-    q_T_F: np.ndarray = field(default_factory=lambda: quat.from_axis_angle([0, 1, 0], np.pi / 2))
-    r_G_T: np.ndarray = field(default_factory=lambda: _v([-0.6, 0.0, 0.0]))  # grapple: places the small marker
-    marker_set: int = mk.SC2_ARUCO
+    r_S_B: np.ndarray
+    q_B_S: np.ndarray
+    r_F_T: np.ndarray
+    q_T_F: np.ndarray
+    r_G_T: np.ndarray  # grapple: places the markers next to it
+    marker_set: int
+    geometry: mk.TargetGeometry
     camera: rd.PinholeCamera = field(default_factory=rd.PinholeCamera)
-    geometry: mk.TargetGeometry = field(default_factory=mk.TargetGeometry)
     optics: rd.Optics = field(default_factory=rd.Optics)
     seed: int = 0
     latency_s: float = 0.0
@@ -270,10 +267,8 @@ class ArmOcclusion:
     host_is_ee: bool = False
 
     def _arm(self):
-        from proxops.units.common.spacecraft import Arm
-        return Arm(*np.asarray(self.lengths_m, float), link_masses_kg=(0.0,) * 7,
-                   link_radius_m=float(self.link_radius_m), r_A0_C=np.asarray(self.r_A0_C, float),
-                   q_C_A0=quat.normalize(self.q_C_A0))
+        from proxops.units.common.arm_model import Arm
+        return Arm.kinematic(self.lengths_m, self.r_A0_C, self.q_C_A0, self.link_radius_m)
 
     def capsules_S(self, q_rad, r_S_B, R_B_S) -> tuple:
         from proxops.units.common import arm_model

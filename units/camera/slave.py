@@ -1,6 +1,9 @@
 """FMU slave of the camera unit (thin: the model is model.py).
 
-Parameters mirror CameraConfig (presets.sc2_body gives the start values).
+Parameters mirror CameraConfig. The spacecraft data among them
+(SYSTEM_PARAMETERS: mounting, feature frame, grapple, marker set, target
+geometry, orbit, arm) come from the scenario's [system] table; their start
+values are neutral (README.md, Scenario parameters).
 Frames for the log (save_frames = true) are written to the folder in the
 String parameter ``frame_dir`` (the contract's image_folder side channel, which
 the master sets per run) as ``<instance name>_<image time in ns, 13 digits>.jpg``
@@ -8,9 +11,13 @@ the master sets per run) as ``<instance name>_<image time in ns, 13 digits>.jpg`
 """
 from __future__ import annotations
 
+import types
+from dataclasses import replace
+
 import numpy as np
 
 from proxops.units.common import quaternion as quat
+from proxops.units.common.arm_model import Q_Z_TO_X
 from proxops.units.common.fmu_slave import Param, UnitError, UnitSlave
 
 from . import markers as mk
@@ -19,11 +26,17 @@ from . import render as rd
 from proxops.units.common.frames import R_EARTH
 
 from .model import ArmOcclusion, CameraConfig, CameraModel, Poses, SunModel
-from .presets import sc2_body
 from .vision import Prior
 
-_D = sc2_body()
-_O = _D.optics
+_C = rd.PinholeCamera()
+_O = rd.Optics()
+_Z_TO_X = [float(x) for x in Q_Z_TO_X]  # z of the child frame along x of the parent
+# the spacecraft data: every scenario sets these from its [system] table
+SYSTEM_PARAMETERS = ("r_S_B", "q_B_S", "r_F_T", "q_T_F", "r_G_T", "marker_set", "bus_size", "panel_size",
+                     "beam_length", "orbit_alt", "orbit_inc", "orbit_raan", "orbit_u0",
+                     "arm_lengths", "arm_r_A0_C", "arm_q_C_A0", "arm_link_radius")
+# the camera hardware a scenario may set with them
+LENS_PARAMETERS = ("width_px", "height_px", "fov_x", "dist_coeffs")
 
 
 def _l(v) -> list[float]:
@@ -45,29 +58,66 @@ def _sun_model(p):
     return SunModel(np.asarray(p.sun_dir_I, dtype=float), orbit)
 
 
+def camera_config(p, frame_dir: str = "frames", frame_tag: str = "camera") -> CameraConfig:
+    """The model's configuration from the FMU parameters (``p.name``: slave
+    names), as an instance gets them from its scenario."""
+    return CameraConfig(
+        r_S_B=p.r_S_B, q_B_S=p.q_B_S, r_F_T=p.r_F_T, q_T_F=p.q_T_F, r_G_T=p.r_G_T,
+        marker_set=int(p.marker_set), calib_focal_error=float(p.calib_focal_error),
+        calib_principal_error_px=p.calib_principal_error,
+        camera=rd.PinholeCamera(int(p.width_px), int(p.height_px), float(p.fov_x), p.dist_coeffs),
+        geometry=mk.TargetGeometry(p.bus_size, p.panel_size, float(p.beam_length)),
+        optics=rd.Optics(sun_dir_O=p.sun_dir_O, ambient=p.ambient, full_sun_dn=p.full_sun_dn,
+                         read_noise_dn=p.read_noise_dn, psf_sigma_px=p.psf_sigma_px,
+                         retro_dn=p.retro_dn, retro_ref_range_m=p.retro_ref_range,
+                         ir_filter_gain=p.ir_filter_gain,
+                         exposure_s=p.exposure, ambient_eclipse=p.ambient_eclipse,
+                         blur_subframes=int(p.blur_subframes)),
+        mount_error_r_m=p.mount_error_r, mount_error_rotvec_rad=p.mount_error_rotvec,
+        outage_start_s=float(p.outage_start), outage_end_s=float(p.outage_end),
+        sun=_sun_model(p), arm=_arm_occlusion(p),
+        earth_orbit_radius_m=(R_EARTH + float(p.orbit_alt)) if bool(p.earth_in_view) else 0.0,
+        seed=int(p.seed), latency_s=float(p.latency), max_reproj_px=float(p.max_reproj_px),
+        max_sigma_att_rad=float(p.max_sigma_att),
+        outlier_px=float(p.outlier_px), track_timeout_s=float(p.track_timeout),
+        save_frames=bool(p.save_frames), frame_dir=frame_dir,
+        frame_tag=frame_tag, frame_png=bool(p.frame_png),
+        debug_overlay=bool(p.debug_overlay))
+
+
+def spacecraft_config(instance_parameters: dict, **changes) -> CameraConfig:
+    """The camera a scenario instance describes -- its spacecraft data and lens
+    (slave names, plain values) -- with every other setting at the unit's default
+    and ``changes`` to CameraConfig fields: for tests and the benchmark."""
+    values = {p.name: p.default for p in CameraSlave.parameters}
+    values.update({k: v for k, v in instance_parameters.items() if k in SYSTEM_PARAMETERS + LENS_PARAMETERS})
+    p = types.SimpleNamespace(**{k: np.array(v, float) if isinstance(v, list) else v for k, v in values.items()})
+    return replace(camera_config(p), **changes)
+
+
 class CameraSlave(UnitSlave):
     slot = "camera"
     # the model (renderer, OpenCV detector) is constant after setup and is not
     # copied by FMU state snapshots; its per-frame state lives in camera_state
     state_shared = ("model",)
     parameters = [
-        Param("r_S_B", _l(_D.r_S_B), unit="m", description="camera origin on the host body B, in B"),
-        Param("q_B_S", _l(_D.q_B_S), description="camera mounting: maps S (z boresight, x right, y down) to B"),
-        Param("r_F_T", _l(_D.r_F_T), unit="m", description="feature frame F (TG or G) origin on the target, in T"),
-        Param("q_T_F", _l(_D.q_T_F), description="feature frame attitude: maps F to T"),
-        Param("r_G_T", _l(_D.r_G_T), unit="m", description="grapple fixture position in T (places the markers next to it)"),
-        Param("marker_set", _D.marker_set, type="Integer", min=1, max=3,
+        Param("r_S_B", [0.0, 0.0, 0.0], unit="m", description="camera origin on the host body B, in B"),
+        Param("q_B_S", _Z_TO_X, description="camera mounting: maps S (z boresight, x right, y down) to B"),
+        Param("r_F_T", [-0.5, 0.0, 0.0], unit="m", description="feature frame F (TG or G) origin on the target, in T"),
+        Param("q_T_F", _Z_TO_X, description="feature frame attitude: maps F to T"),
+        Param("r_G_T", [-0.5, 0.0, 0.0], unit="m", description="grapple fixture position in T (places the markers next to it)"),
+        Param("marker_set", mk.SC2_ARUCO, type="Integer", min=1, max=3,
               description="fiducials: 1 sc2_aruco (20 cm + 5 cm ArUco), 2 sc1_retro (10 reflectors), 3 sc1_circles"),
-        Param("width_px", _D.camera.width_px, type="Integer", min=16, description="image width"),
-        Param("height_px", _D.camera.height_px, type="Integer", min=16, description="image height"),
-        Param("fov_x", float(_D.camera.fov_x_rad), unit="rad", min=0.01, max=2.9, description="full horizontal field of view"),
-        Param("dist_coeffs", _l(_D.camera.dist_coeffs), description="lens distortion k1 k2 p1 p2 k3 (OpenCV)"),
+        Param("width_px", _C.width_px, type="Integer", min=16, description="image width"),
+        Param("height_px", _C.height_px, type="Integer", min=16, description="image height"),
+        Param("fov_x", float(_C.fov_x_rad), unit="rad", min=0.01, max=2.9, description="full horizontal field of view"),
+        Param("dist_coeffs", _l(_C.dist_coeffs), description="lens distortion k1 k2 p1 p2 k3 (OpenCV)"),
         Param("calib_focal_error", 0.0, min=-0.2, max=0.2,
               description="true/nominal focal length - 1: the image uses the true lens, the pipeline the nominal"),
         Param("calib_principal_error", [0.0, 0.0], unit="px", description="true - nominal principal point"),
-        Param("bus_size", _l(_D.geometry.bus_size_m), unit="m", min=0.0, description="target bus edges along x_T, y_T, z_T"),
-        Param("panel_size", _l(_D.geometry.panel_size_m), unit="m", min=0.0, description="each panel's size along x_T, y_T (0 = none)"),
-        Param("beam_length", float(_D.geometry.beam_length_m), unit="m", min=0.0, description="bus-to-panel beam length"),
+        Param("bus_size", [1.0, 1.0, 1.0], unit="m", min=0.0, description="target bus edges along x_T, y_T, z_T"),
+        Param("panel_size", [0.0, 0.0], unit="m", min=0.0, description="each panel's size along x_T, y_T (0 = none)"),
+        Param("beam_length", 0.0, unit="m", min=0.0, description="bus-to-panel beam length"),
         Param("sun_dir_O", _l(_O.sun_dir_O), description="direction toward the sun, in O"),
         Param("ambient", float(_O.ambient), min=0.0, max=1.0, description="earthshine / scattered light, fraction of full sun"),
         Param("full_sun_dn", float(_O.full_sun_dn), min=0.0, description="DN of a white surface facing the sun"),
@@ -90,25 +140,25 @@ class CameraSlave(UnitSlave):
         Param("sun_model", 0, type="Integer", min=0, max=1,
               description="0: fixed sun_dir_O; 1: the plant's Sun (the r_sun_I input, else sun_dir_I) seen from the reference orbit at the image time, with its cylindrical Earth shadow"),
         Param("sun_dir_I", [1.0, 0.0, 0.0], description="direction to the Sun in I (sun_model 1 without an r_sun_I input; the plant's parameter of the same name)"),
-        Param("orbit_alt", 1210000.0, unit="m", min=0.0, description="reference circular orbit altitude above R_E (sun_model 1; as the plant)"),
-        Param("orbit_inc", 1.5358897417550099, unit="rad", description="reference orbit inclination (sun_model 1; as the plant)"),
+        Param("orbit_alt", 500000.0, unit="m", min=0.0, description="reference circular orbit altitude above R_E (sun_model 1; as the plant)"),
+        Param("orbit_inc", 0.0, unit="rad", description="reference orbit inclination (sun_model 1; as the plant)"),
         Param("orbit_raan", 0.0, unit="rad", description="reference orbit right ascension of the ascending node (sun_model 1; as the plant)"),
         Param("orbit_u0", 0.0, unit="rad", description="argument of latitude at t = 0 (sun_model 1; as the plant)"),
         Param("ambient_eclipse", 0.0, min=0.0, max=1.0, description="irradiance fraction left in the Earth's shadow (sun_model 1)"),
         Param("arm_occlusion", False, description="draw the chaser's arm links (capsules) over the target from the q_arm input: self-occlusion of the markers"),
         Param("host", 0, type="Integer", min=0, max=1, description="the camera's host body B: 0 the chaser bus C, 1 the end-effector E (places the arm for arm_occlusion)"),
-        Param("arm_lengths", [0.19, 0.8, 0.8, 0.21, 0.16], unit="m", min=0.0, description="arm link lengths [li, l1, l2, lf, lo] (as the plant's l_arm)"),
-        Param("arm_r_A0_C", [0.65, 0.0, 0.0], unit="m", description="arm mount A0 in C (as the plant's r_A0_C)"),
-        Param("arm_q_C_A0", [0.7071067811865476, 0.0, 0.7071067811865476, 0.0], description="arm mount attitude: maps A0 to C (the plant's: z_A0 along x_C)"),
-        Param("arm_link_radius", 0.05, unit="m", min=0.0, description="link radius (as the plant's r_link)"),
+        Param("arm_lengths", [0.0] * 5, unit="m", min=0.0, description="arm link lengths [li, l1, l2, lf, lo] (as the plant's l_arm)"),
+        Param("arm_r_A0_C", [0.0, 0.0, 0.0], unit="m", description="arm mount A0 in C (as the plant's r_A0_C)"),
+        Param("arm_q_C_A0", _Z_TO_X, description="arm mount attitude: maps A0 to C (the plant's: z_A0 along x_C)"),
+        Param("arm_link_radius", 0.0, unit="m", min=0.0, description="link radius (as the plant's r_link)"),
         Param("earth_in_view", False, description="draw the Earth disc (albedo-lit, from orbit_alt) behind the target when it is in the field of view"),
         Param("seed", 0, type="Integer", description="noise seed: same seed and image time, same image bits"),
-        Param("latency", float(_D.latency_s), unit="s", min=0.0, description="processing latency: image to published pose"),
-        Param("max_reproj_px", float(_D.max_reproj_px), unit="px", min=0.0, description="RMS reprojection error above which a fix is refused"),
-        Param("max_sigma_att", float(_D.max_sigma_att_rad), unit="rad", min=0.0,
+        Param("latency", 0.0, unit="s", min=0.0, description="processing latency: image to published pose"),
+        Param("max_reproj_px", 2.0, unit="px", min=0.0, description="RMS reprojection error above which a fix is refused"),
+        Param("max_sigma_att", float(np.deg2rad(5.0)), unit="rad", min=0.0,
               description="refuse fixes whose predicted attitude error (1 sigma, any axis) is larger"),
-        Param("outlier_px", float(_D.outlier_px), unit="px", min=0.0, description="marker residual above which it is dropped as an outlier"),
-        Param("track_timeout", float(_D.track_timeout_s), unit="s", min=0.0, description="how long the last fix seeds matching"),
+        Param("outlier_px", 3.0, unit="px", min=0.0, description="marker residual above which it is dropped as an outlier"),
+        Param("track_timeout", 2.0, unit="s", min=0.0, description="how long the last fix seeds matching"),
         Param("save_frames", False, description="write every image to frame_dir for the log"),
         Param("frame_png", False, description="save PNG instead of JPEG"),
         Param("debug_overlay", False, description="saved frames carry detections and reprojected axes"),
@@ -116,28 +166,7 @@ class CameraSlave(UnitSlave):
 
     def setup(self, p):
         try:
-            cfg = CameraConfig(
-                r_S_B=p.r_S_B, q_B_S=p.q_B_S, r_F_T=p.r_F_T, q_T_F=p.q_T_F, r_G_T=p.r_G_T,
-                marker_set=int(p.marker_set), calib_focal_error=float(p.calib_focal_error),
-                calib_principal_error_px=p.calib_principal_error,
-                camera=rd.PinholeCamera(int(p.width_px), int(p.height_px), float(p.fov_x), p.dist_coeffs),
-                geometry=mk.TargetGeometry(p.bus_size, p.panel_size, float(p.beam_length)),
-                optics=rd.Optics(sun_dir_O=p.sun_dir_O, ambient=p.ambient, full_sun_dn=p.full_sun_dn,
-                                 read_noise_dn=p.read_noise_dn, psf_sigma_px=p.psf_sigma_px,
-                                 retro_dn=p.retro_dn, retro_ref_range_m=p.retro_ref_range,
-                                 ir_filter_gain=p.ir_filter_gain,
-                                 exposure_s=p.exposure, ambient_eclipse=p.ambient_eclipse,
-                                 blur_subframes=int(p.blur_subframes)),
-                mount_error_r_m=p.mount_error_r, mount_error_rotvec_rad=p.mount_error_rotvec,
-                outage_start_s=float(p.outage_start), outage_end_s=float(p.outage_end),
-                sun=_sun_model(p), arm=_arm_occlusion(p),
-                earth_orbit_radius_m=(R_EARTH + float(p.orbit_alt)) if bool(p.earth_in_view) else 0.0,
-                seed=int(p.seed), latency_s=float(p.latency), max_reproj_px=float(p.max_reproj_px),
-                max_sigma_att_rad=float(p.max_sigma_att),
-                outlier_px=float(p.outlier_px), track_timeout_s=float(p.track_timeout),
-                save_frames=bool(p.save_frames), frame_dir=p.frame_dir,
-                frame_tag=self.instance_name or "camera", frame_png=bool(p.frame_png),
-                debug_overlay=bool(p.debug_overlay))
+            cfg = camera_config(p, frame_dir=p.frame_dir, frame_tag=self.instance_name or "camera")
         except ValueError as exc:
             raise UnitError(f"bad camera parameter: {exc}") from None
         self.model = CameraModel(cfg)

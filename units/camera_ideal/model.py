@@ -34,7 +34,7 @@ class IdealCameraConfig:
     r_F_T: np.ndarray = field(default_factory=lambda: _v([-0.5, 0.0, 0.0]))
     q_T_F: np.ndarray = field(default_factory=lambda: quat.from_axis_angle([0, 1, 0], np.pi / 2))
     # SC2 ArUco body camera while tracking ("sc2_aruco track" of
-    # `python -m proxops.units.camera.bench --frames 30 --fit`); other sets: README
+    # `proxops bench camera --frames 30 --fit`); other sets: README
     sigma_pos_1m: np.ndarray = field(default_factory=lambda: _v([1.88e-4, 9.4e-5, 2.99e-4]))
     pos_exponent: np.ndarray = field(default_factory=lambda: _v([0.59, 1.18, 2.52]))
     sigma_att_1m: np.ndarray = field(default_factory=lambda: _v([2.31e-3, 2.02e-3, 3.59e-4]))

@@ -75,6 +75,13 @@ class Arm:
     q_C_A0: np.ndarray = field(default_factory=lambda: Q_Z_TO_X.copy())
     tau_max_Nm: float = 10.0  # paper §2.2
 
+    @classmethod
+    def kinematic(cls, lengths_m, r_A0_C, q_C_A0, link_radius_m: float = 0.0) -> "Arm":
+        """An arm for kinematics only (forward kinematics, link capsules): no masses."""
+        return cls(*np.asarray(lengths_m, float), link_masses_kg=(0.0,) * 7,
+                   link_radius_m=float(link_radius_m), r_A0_C=np.asarray(r_A0_C, float),
+                   q_C_A0=quat.normalize(q_C_A0))
+
     @property
     def lengths_m(self) -> np.ndarray:
         """[li, l1, l2, lf, lo] (m)."""

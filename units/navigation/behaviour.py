@@ -4,7 +4,7 @@
 target 2.5 m ahead of the chaser along x_O, both at rest with the attitudes
 of O, the arm still — is fed as steady body-camera fixes and encoder readings
 (the ``[behaviour]`` table of the contract holds the values, computed for the
-default SC2 mounting), or, for a unit without sensor inputs (the ideal twin),
+unit's neutral default mounting), or, for a unit without sensor inputs (the ideal twin),
 as the truth inputs it declares. After settling, the estimates must place the
 target relative to the chaser as the camera says, with a unit-norm attitude
 that matches, the joints where the encoders read, zero relative rates, and

@@ -1,6 +1,9 @@
-"""Accuracy and cost of the navigation function on the synthetic SC2 scene.
+"""Accuracy and cost of the navigation function on a synthetic scene.
 
-    python -m proxops.units.navigation.bench [--seconds 60] [--step 0.02] [--seed 1]
+    proxops bench navigation [--scenario sc2-leo] [--seconds 60] [--step 0.02] [--seed 1]
+
+The navigation takes the parameters the scenario gives its instance; the scene
+(synthetic.py: chaser 2.5 m behind a target tumbling at 2.5 deg/s) is SC2's.
 
 Prints, per estimate, the RMS and worst error after convergence (second half of
 the run) next to the filter's own 1-sigma, and the CPU time per step.
@@ -13,6 +16,8 @@ import time
 import numpy as np
 
 from proxops.units.common import quaternion as quat
+
+from proxops.units.common.scenario_data import from_scenario
 
 from . import synthetic as syn
 from .model import Navigation, default_parameters
@@ -48,8 +53,8 @@ def scene_config(step_s: float) -> syn.SceneConfig:
         gnss_period_steps=per_second)
 
 
-def run(seconds: float, step_s: float, seed: int):
-    p = default_parameters()
+def run(seconds: float, step_s: float, seed: int, parameters: dict):
+    p = default_parameters(**parameters)
     inputs, truths = syn.scene(p, scene_config(step_s), seconds, seed)
     nav = Navigation(p)
     outs = [nav.initial(0.0, inputs[0])]
@@ -60,15 +65,16 @@ def run(seconds: float, step_s: float, seed: int):
     return nav, outs, truths, cpu_ms
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m proxops.units.navigation.bench")
+def main(argv=None, compose=None) -> int:
+    ap = argparse.ArgumentParser(prog="proxops bench navigation")
+    ap.add_argument("--scenario", default="sc2-leo", help="the navigation's parameters are this scenario's")
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--step", type=float, default=0.02, help="navigation step [s]")
     ap.add_argument("--seed", type=int, default=1)
     a = ap.parse_args(argv)
-    nav, outs, truths, cpu_ms = run(a.seconds, a.step, a.seed)
+    nav, outs, truths, cpu_ms = run(a.seconds, a.step, a.seed, from_scenario(compose, a.scenario, "navigation"))
     half = [(o, t) for o, t in zip(outs, truths) if t["t"] >= a.seconds / 2]
-    print(f"synthetic SC2 scene, {a.seconds:g} s at {a.step:g} s steps, seed {a.seed}; "
+    print(f"{a.scenario}'s navigation on the synthetic scene, {a.seconds:g} s at {a.step:g} s steps, seed {a.seed}; "
           f"statistics over the second half")
     print(f"{'estimate':16s} {'unit':>7s} {'rms err':>10s} {'max err':>10s} {'filter 1-sigma':>15s}")
     for label, unit, scale, err, cov in QUANTITIES:

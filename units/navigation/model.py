@@ -25,8 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from proxops.units.common import arm_model, quaternion as quat
-from proxops.units.common.frames import R_EARTH, R_H_O, R_O_H, CircularOrbit, q_O_H
-from proxops.units.common.spacecraft import SC2, Arm
+from proxops.units.common.arm_model import Q_Z_TO_X, Arm
+from proxops.units.common.frames import R_H_O, R_O_H, CircularOrbit, q_O_H
 
 from .absolute import AttitudeConfig, AttitudeMEKF, OrbitalConfig, OrbitalKF
 from .ge_filter import GEConfig, GEFilter, compose_fk_measurement
@@ -46,52 +46,47 @@ class ParamSpec:
     description: str
 
 
-def _sc2_defaults():
-    ch, tg = SC2.chaser, SC2.target
-    arm = ch.arm
-    m_total = ch.mass_kg + float(sum(arm.link_masses_kg))
-    return ch, tg, arm, m_total
-
-
-_CH, _TG, _ARM, _M_TOTAL = _sc2_defaults()
-
-
 def _l(v) -> list[float]:
     return [float(x) for x in np.asarray(v, dtype=float).ravel()]
 
 
-# Every parameter of the unit (defaults: SC2, spacecraft presets of units/common).
+_Z_TO_X = _l(Q_Z_TO_X)  # z of the child frame along x of the parent (README.md, Conventions)
+
+# Every parameter of the unit. The spacecraft data (SYSTEM_PARAMETERS) come from
+# the scenario's [system] table; their defaults are neutral (README.md, Parameters):
+# a point chaser and target, cameras at the frame origins looking along the
+# approach axis, an arm of zero length.
 PARAMETERS: tuple[ParamSpec, ...] = (
     # reference orbit
-    ParamSpec("orbit_radius_m", float(R_EARTH + SC2.orbit.altitude_m), "m", "radius of the circular reference orbit"),
-    ParamSpec("orbit_inclination_rad", float(SC2.orbit.inclination_rad), "rad", "inclination of the reference orbit"),
-    ParamSpec("orbit_raan_rad", float(SC2.orbit.raan_rad), "rad", "right ascension of the ascending node"),
-    ParamSpec("orbit_arg_latitude0_rad", float(SC2.orbit.arg_latitude0_rad), "rad", "argument of latitude at t = 0"),
+    ParamSpec("orbit_radius_m", 7.0e6, "m", "radius of the circular reference orbit"),
+    ParamSpec("orbit_inclination_rad", 0.0, "rad", "inclination of the reference orbit"),
+    ParamSpec("orbit_raan_rad", 0.0, "rad", "right ascension of the ascending node"),
+    ParamSpec("orbit_arg_latitude0_rad", 0.0, "rad", "argument of latitude at t = 0"),
     # chaser / target
-    ParamSpec("m_C_kg", _M_TOTAL, "kg", "chaser mass (bus + arm) that turns F_cmd_C into the CW input"),
+    ParamSpec("m_C_kg", 1.0, "kg", "chaser mass (bus + arm) that turns F_cmd_C into the CW input"),
     ParamSpec("F_max_N", 0.0, "N", "force the thrusters deliver at most per axis of C: a larger F_cmd_C is scaled down (direction kept, as the thrusters' allocation does) before it drives the CW model; 0: no limit"),
-    ParamSpec("I_T", _l(_TG.inertia_T), "kg.m2", "target inertia about its CoM in T, row-major 3x3 (Eq. 7)"),
+    ParamSpec("I_T", _l(np.eye(3)), "kg.m2", "target inertia about its CoM in T, row-major 3x3 (Eq. 7)"),
     ParamSpec("target_rate_model", RATE_EULER, None, "0: constant target rate (Eq. 6, SC1); 1: Euler's equations (Eq. 7, SC2)"),
     ParamSpec("chaser_position_source", 0, None, "0: chaser placed from the T/C estimate w.r.t. the target at r_T_O_nominal; 1: GNSS"),
     ParamSpec("r_T_O_nominal", [0.0, 0.0, 0.0], "m", "nominal target CoM position in O (O is centred on it)"),
-    ParamSpec("r_G_T", _l(_TG.r_G_T), "m", "grasping point G in T"),
-    ParamSpec("q_T_G", _l(_TG.q_T_G), "1", "attitude of G in T"),
+    ParamSpec("r_G_T", [0.0, 0.0, 0.0], "m", "grasping point G in T"),
+    ParamSpec("q_T_G", _Z_TO_X, "1", "attitude of G in T"),
     # arm geometry (forward kinematics of the measured joint angles)
-    ParamSpec("arm_lengths", _l(_ARM.lengths_m), "m", "arm link lengths [li, l1, l2, lf, lo] (Table 4)"),
-    ParamSpec("arm_r_A0_C", _l(_ARM.r_A0_C), "m", "arm mount frame A0 in C"),
-    ParamSpec("arm_q_C_A0", _l(_ARM.q_C_A0), "1", "attitude of the arm mount A0 in C"),
+    ParamSpec("arm_lengths", [0.0] * 5, "m", "arm link lengths [li, l1, l2, lf, lo] (Table 4)"),
+    ParamSpec("arm_r_A0_C", [0.0, 0.0, 0.0], "m", "arm mount frame A0 in C"),
+    ParamSpec("arm_q_C_A0", _Z_TO_X, "1", "attitude of the arm mount A0 in C"),
     # body camera CS and its feature frame TG
-    ParamSpec("cs_r_S_B", _l(_CH.r_CS_C), "m", "body camera position on the chaser bus (r_CS_C)"),
-    ParamSpec("cs_q_B_S", _l(_CH.q_C_CS), "1", "body camera attitude on the bus (q_C_CS)"),
-    ParamSpec("cs_r_F_T", [-0.5, 0.0, 0.0], "m", "body-camera feature frame TG in T"),
-    ParamSpec("cs_q_T_F", _l(quat.from_axis_angle([0, 1, 0], np.pi / 2)), "1", "attitude of TG in T"),
+    ParamSpec("cs_r_S_B", [0.0, 0.0, 0.0], "m", "body camera position on the chaser bus (r_CS_C)"),
+    ParamSpec("cs_q_B_S", _Z_TO_X, "1", "body camera attitude on the bus (q_C_CS)"),
+    ParamSpec("cs_r_F_T", [0.0, 0.0, 0.0], "m", "body-camera feature frame TG in T"),
+    ParamSpec("cs_q_T_F", _Z_TO_X, "1", "attitude of TG in T"),
     ParamSpec("cs_sigma_r_S", [0.005, 0.005, 0.01], "m", "body-camera position noise per camera axis (1 sigma)"),
     ParamSpec("cs_sigma_att", [0.5 * DEG] * 3, "rad", "body-camera attitude noise per axis of F (1 sigma)"),
     # arm camera AS and its feature frame (default: G itself)
-    ParamSpec("as_r_S_B", _l(_CH.r_AS_E), "m", "arm camera position on the end-effector (r_AS_E)"),
-    ParamSpec("as_q_B_S", _l(_CH.q_E_AS), "1", "arm camera attitude on the end-effector (q_E_AS)"),
-    ParamSpec("as_r_F_T", _l(_TG.r_G_T), "m", "arm-camera feature frame in T (default: G)"),
-    ParamSpec("as_q_T_F", _l(_TG.q_T_G), "1", "attitude of the arm-camera feature frame in T"),
+    ParamSpec("as_r_S_B", [0.0, 0.0, 0.0], "m", "arm camera position on the end-effector (r_AS_E)"),
+    ParamSpec("as_q_B_S", [1.0, 0.0, 0.0, 0.0], "1", "arm camera attitude on the end-effector (q_E_AS)"),
+    ParamSpec("as_r_F_T", [0.0, 0.0, 0.0], "m", "arm-camera feature frame in T"),
+    ParamSpec("as_q_T_F", _Z_TO_X, "1", "attitude of the arm-camera feature frame in T"),
     ParamSpec("as_sigma_r_S", [0.002, 0.002, 0.004], "m", "arm-camera position noise per camera axis (1 sigma)"),
     ParamSpec("as_sigma_att", [0.5 * DEG] * 3, "rad", "arm-camera attitude noise per axis of F (1 sigma)"),
     ParamSpec("fk_period_s", 0.1, "s", "interval of the FK pseudo-measurement updates of the G/E filter (encoders are faster; the T/C-derived part is time-correlated)"),
@@ -126,8 +121,8 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("tc_alpha_psd_captured", 1e-5, "rad2/s3", "T/C target angular acceleration spectral density once phase >= 1 (constant-rate model then)"),
     ParamSpec("orbit_acc_psd", 1e-3 ** 2, "m2/s3", "GNSS filter unmodelled acceleration spectral density"),
     # initialisation, gating, latency
-    ParamSpec("init_q_O_C", _l(SC2.q_O_C0), "1", "chaser attitude guess in O until the first star-tracker fix"),
-    ParamSpec("init_r_C_O", _l(SC2.r_C_O0), "m", "chaser position guess in O until the first GNSS fix"),
+    ParamSpec("init_q_O_C", [1.0, 0.0, 0.0, 0.0], "1", "chaser attitude guess in O until the first star-tracker fix"),
+    ParamSpec("init_r_C_O", [0.0, 0.0, 0.0], "m", "chaser position guess in O until the first GNSS fix"),
     ParamSpec("init_gyro_bias_C", [0.0, 0.0, 0.0], "rad/s", "the attitude filter's initial gyro-bias estimate, in C (an initial estimation error: the true bias is the IMU's)"),
     ParamSpec("tc_init_error_r_S", [0.0, 0.0, 0.0], "m", "initial estimation error: added to the position of the body-camera fix that initialises T/C, in S"),
     ParamSpec("tc_init_error_att_F", [0.0, 0.0, 0.0], "rad", "initial estimation error: rotation vector (right, in F) applied to the attitude of the fix that initialises T/C"),
@@ -141,6 +136,12 @@ PARAMETERS: tuple[ParamSpec, ...] = (
 )
 
 PARAMETER_NAMES = tuple(p.name for p in PARAMETERS)
+# the spacecraft data among them: every scenario sets these from its [system] table
+SYSTEM_PARAMETERS = ("orbit_radius_m", "orbit_inclination_rad", "orbit_raan_rad", "orbit_arg_latitude0_rad",
+                     "m_C_kg", "I_T", "r_G_T", "q_T_G",
+                     "arm_lengths", "arm_r_A0_C", "arm_q_C_A0",
+                     "cs_r_S_B", "cs_q_B_S", "cs_r_F_T", "cs_q_T_F",
+                     "as_r_S_B", "as_q_B_S", "as_r_F_T", "as_q_T_F", "init_q_O_C", "init_r_C_O")
 
 
 def default_parameters(**overrides) -> types.SimpleNamespace:
@@ -149,50 +150,8 @@ def default_parameters(**overrides) -> types.SimpleNamespace:
     unknown = sorted(set(overrides) - set(values))
     if unknown:
         raise ValueError(f"navigation: unknown parameter(s) {', '.join(unknown)}")
-    values.update(overrides)
+    values.update({k: np.array(v, float) if isinstance(v, (list, tuple)) else v for k, v in overrides.items()})
     return types.SimpleNamespace(**values)
-
-
-RATE_ACC_PSD_3_RAD_S = 1.7135e-8  # rad2/s3: ARW^2 (1.9039e-9 rad2/s) x (3 rad/s)^2
-
-
-def scenario_parameters(name: str) -> dict:
-    """Parameter values of this unit for a spacecraft preset of
-    units/common/spacecraft.py ("sc1", "sc2"): what a scenario file sets.
-    The feature frames (cs_r_F_T, cs_q_T_F) must match the camera instances'."""
-    from proxops.units.common.spacecraft import SCENARIOS
-
-    try:
-        sc = SCENARIOS[name]
-    except KeyError:
-        raise ValueError(f"navigation: unknown scenario preset {name!r} "
-                         f"(known: {', '.join(SCENARIOS)})") from None
-    ch, tg, arm = sc.chaser, sc.target, sc.chaser.arm
-    return {
-        "orbit_radius_m": float(R_EARTH + sc.orbit.altitude_m),
-        "orbit_inclination_rad": float(sc.orbit.inclination_rad),
-        "orbit_raan_rad": float(sc.orbit.raan_rad),
-        "orbit_arg_latitude0_rad": float(sc.orbit.arg_latitude0_rad),
-        "m_C_kg": float(ch.mass_kg + sum(arm.link_masses_kg)),
-        "I_T": _l(tg.inertia_T),
-        "target_rate_model": 0 if sc.target_attitude_hold else RATE_EULER,
-        "r_T_O_nominal": _l(sc.r_T_O0),
-        "r_G_T": _l(tg.r_G_T), "q_T_G": _l(tg.q_T_G),
-        "arm_lengths": _l(arm.lengths_m), "arm_r_A0_C": _l(arm.r_A0_C), "arm_q_C_A0": _l(arm.q_C_A0),
-        "cs_r_S_B": _l(ch.r_CS_C), "cs_q_B_S": _l(ch.q_C_CS),
-        "cs_r_F_T": [-0.5 * float(tg.bus_dims_m[0]), 0.0, 0.0],
-        "cs_q_T_F": _l(quat.from_axis_angle([0, 1, 0], np.pi / 2)),
-        "as_r_S_B": _l(ch.r_AS_E), "as_q_B_S": _l(ch.q_E_AS),
-        "as_r_F_T": _l(tg.r_G_T), "as_q_T_F": _l(tg.q_T_G),
-        "init_q_O_C": _l(sc.q_O_C0), "init_r_C_O": _l(sc.r_C_O0),
-        # body-rate filter at 3 rad/s in phase A (rate_filter.py); after capture SC1's
-        # Table 9 rate gains (up to 2.79 1/s) want 28 rad/s, SC2's (0.04 1/s) keep 3
-        "rate_acc_psd": RATE_ACC_PSD_3_RAD_S,
-        "rate_acc_psd_captured": 1.4926e-6 if name == "sc1" else RATE_ACC_PSD_3_RAD_S,
-        # four thrusters push along each axis of C: 10 N (SC1) / 1 N (SC2) each
-        # (units/thrusters/README.md)
-        "F_max_N": 40.0 if name == "sc1" else 4.0,
-    }
 
 
 def _vector(u: dict, name: str, size: int) -> np.ndarray:
@@ -244,9 +203,7 @@ class Navigation:
         for name in ("chaser_position_source", "target_rate_model", "joint_filter"):
             if getattr(p, name) not in (0, 1):
                 raise ValueError(f"navigation parameter {name} must be 0 or 1, got {getattr(p, name)}")
-        lengths = np.asarray(p.arm_lengths, float)
-        self.arm = Arm(*lengths, link_masses_kg=_ARM.link_masses_kg, link_radius_m=_ARM.link_radius_m,
-                       r_A0_C=np.asarray(p.arm_r_A0_C, float), q_C_A0=quat.normalize(p.arm_q_C_A0))
+        self.arm = Arm.kinematic(p.arm_lengths, p.arm_r_A0_C, p.arm_q_C_A0)
         gate = dict(gate_probability=p.gate_probability,
                     max_consecutive_rejections=int(p.max_consecutive_rejections),
                     ungated_first=int(p.ungated_first_updates))

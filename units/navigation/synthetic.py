@@ -161,15 +161,12 @@ def scene(p, cfg: SceneConfig, duration_s: float, seed: int):
     white noise (gyro with a constant bias), cameras with latency."""
     from proxops.units.common import arm_model
     from proxops.units.common.frames import CircularOrbit
-    from proxops.units.common.spacecraft import Arm, SC2
 
     rng = np.random.default_rng(seed)
     rel = simulate_relative(cfg.relative, duration_s + 1.0, rng)
     orbit = CircularOrbit(p.orbit_radius_m, p.orbit_inclination_rad, p.orbit_raan_rad,
                           p.orbit_arg_latitude0_rad)
-    arm = Arm(*np.asarray(p.arm_lengths, float), link_masses_kg=SC2.chaser.arm.link_masses_kg,
-              link_radius_m=0.05, r_A0_C=np.asarray(p.arm_r_A0_C, float),
-              q_C_A0=np.asarray(p.arm_q_C_A0, float))
+    arm = arm_model.Arm.kinematic(p.arm_lengths, p.arm_r_A0_C, p.arm_q_C_A0)
     q_O_C = quat.normalize(cfg.relative.q_O_C)
     R_O_C = quat.dcm(q_O_C)
     w_OI_O = orbit.w_OI_O()

@@ -1,8 +1,11 @@
 """Plant benchmark: time per internal sub-step and per communication step
-(100 Hz, 1 ms sub-steps) of the SC2 plant, next to one pinocchio ``aba`` call
-from Python on the chaser + arm model, as ratios.
+(100 Hz, 1 ms sub-steps) of a scenario's plant, next to one pinocchio ``aba``
+call from Python on its chaser + arm model, as ratios.
 
-    python -m proxops.units.plant.bench [--repeat 5]
+    proxops bench plant [--scenario sc2-leo] [--repeat 5]
+
+The plant takes the spacecraft data the scenario gives it (composed by the
+master); environment switches at the plant's defaults, then the nominal ones.
 
 Timings are CPU time of this process (``time.process_time``, so other load on
 a shared machine does not count), the minimum over repeats. The plant's own
@@ -19,9 +22,9 @@ import numpy as np
 import pinocchio as pin
 
 from proxops.units.common import arm_model as am
-from proxops.units.common import spacecraft as sc
-from proxops.units.plant import build
-from proxops.units.plant.cmodel import BUILD_DIR, DRIVE_STATES, ORBIT_STATES, DebugPlant, load_library
+from proxops.units.common.scenario_data import from_scenario
+from proxops.units.plant import build, variables
+from proxops.units.plant.cmodel import BUILD_DIR, DRIVE_STATES, ORBIT_STATES, DebugPlant, chaser_body, load_library
 
 _dp = ct.POINTER(ct.c_double)
 
@@ -42,11 +45,11 @@ def _round_robin(jobs: dict, repeat: int) -> dict:
     return best
 
 
-def _pinocchio_job():
-    model = am.build_model(sc.SC2.chaser)
+def _pinocchio_job(params: dict):
+    model = am.build_model(chaser_body(params))
     data = model.createData()
     rng = np.random.default_rng(0)
-    q = am.pin_configuration([-2.5, 0, 0], [1, 0, 0, 0], sc.SC2.q0_rad)
+    q = am.pin_configuration(params["r_C_O0"], params["q_O_C0"], params["q0"])
     v, tau = rng.normal(size=model.nv), rng.normal(size=model.nv)
 
     def run(n):
@@ -55,8 +58,8 @@ def _pinocchio_job():
     return run, 5000
 
 
-def _plant_jobs(lib, integrator: int, tag: str) -> tuple[dict, DebugPlant]:
-    plant = DebugPlant(lib, integrator=integrator)
+def _plant_jobs(lib, params: dict, integrator: int, tag: str) -> tuple[dict, DebugPlant]:
+    plant = DebugPlant(lib, **params, integrator=integrator)
     plant.initialize()
     nq, nv, nb = plant.dims()
     x = plant.state()
@@ -76,7 +79,7 @@ def _plant_jobs(lib, integrator: int, tag: str) -> tuple[dict, DebugPlant]:
     return jobs, plant
 
 
-def fmu_comm_step(repeat: int) -> float:
+def fmu_comm_step(params: dict, repeat: int) -> float:
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
     path = build.build(BUILD_DIR)[0]
@@ -86,6 +89,7 @@ def fmu_comm_step(repeat: int) -> float:
     fmu.instantiate()
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
+    _set_parameters(fmu, md, params)
     fmu.exitInitializationMode()
     clock = {"t": 0.0}
 
@@ -99,30 +103,49 @@ def fmu_comm_step(repeat: int) -> float:
     return best
 
 
-def main(argv=None) -> dict:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def _set_parameters(fmu, md, params: dict) -> None:
+    """Scenario parameters (names, vectors as lists) through FMI 2 by scalar name."""
+    var = {v.name: v for v in md.modelVariables}
+    for name, value in params.items():
+        values = np.atleast_1d(value)
+        names = [name] if name in var else [f"{name}[{k + 1}]" for k in range(len(values))]
+        for scalar, x in zip(names, values):
+            v = var[scalar]
+            if v.type == "Real":
+                fmu.setReal([v.valueReference], [float(x)])
+            elif v.type == "Integer":
+                fmu.setInteger([v.valueReference], [int(x)])
+            else:
+                fmu.setBoolean([v.valueReference], [bool(x)])
+
+
+def main(argv=None, compose=None) -> dict:
+    ap = argparse.ArgumentParser(prog="proxops bench plant", description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default="sc2-leo", help="the plant's spacecraft data are this scenario's")
     ap.add_argument("--repeat", type=int, default=7)
     args = ap.parse_args(argv)
+    params = {k: v for k, v in from_scenario(compose, args.scenario, "plant").items()
+              if k in variables.SYSTEM_PARAMETERS}
     lib = load_library()
-    jobs = {"pinocchio_aba": _pinocchio_job()}
-    jobs_bs3, plant = _plant_jobs(lib, 1, "bs3")
-    jobs_rk4, _ = _plant_jobs(lib, 0, "rk4")
+    jobs = {"pinocchio_aba": _pinocchio_job(params)}
+    jobs_bs3, plant = _plant_jobs(lib, params, 1, "bs3")
+    jobs_rk4, _ = _plant_jobs(lib, params, 0, "rk4")
     jobs.update(jobs_bs3)
     jobs.update(jobs_rk4)
     # the nominal scenarios' environment: J2, Sun and Moon, SRP, drag
     nominal_env = dict(j2=True, third_body=True, srp=True, drag=True)
-    env = DebugPlant(lib, **nominal_env)
+    env = DebugPlant(lib, **params, **nominal_env)
     env.initialize()
     jobs["comm_step_env"] = (lambda n: lib.dbg_run(env.h, n, 0.01), 100)
     # and with the harmonic drives (14 more states, same 1 ms sub-steps)
-    drives = DebugPlant(lib, **nominal_env, drive_model=1)
+    drives = DebugPlant(lib, **params, **nominal_env, drive_model=1)
     drives.initialize()
     jobs["comm_step_drives"] = (lambda n: lib.dbg_run(drives.h, n, 0.01), 100)
     t = _round_robin(jobs, args.repeat)
-    t["fmu_comm_step"] = fmu_comm_step(args.repeat)
+    t["fmu_comm_step"] = fmu_comm_step(params, args.repeat)
     aba = t["pinocchio_aba"]
     nq, nv, nb = plant.dims()
-    print(f"pinocchio aba (13-DoF chaser + arm, one Python call): {aba * 1e6:7.2f} us = 1.00")
+    print(f"{args.scenario}: pinocchio aba (13-DoF chaser + arm, one Python call): {aba * 1e6:7.2f} us = 1.00")
     print(f"plant tree: {nb} bodies, {nv} velocities (chaser, arm, slosh, target, panels)")
     rows = [("plant kinematics + ABA (C)", "aba"),
             ("plant state derivative (C)", "derivative"),
@@ -138,6 +161,3 @@ def main(argv=None) -> dict:
         print(f"{label:50s}{t[key] * 1e6:9.2f} us = {t[key] / aba:6.2f} x aba")
     return t
 
-
-if __name__ == "__main__":
-    main()

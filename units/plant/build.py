@@ -33,9 +33,9 @@ FMUS = {2: "plant_fmi2", 3: "plant_fmi3"}
 
 
 def _inputs_hash(extra: str) -> str:
-    from proxops.units.common import spacecraft
+    from proxops.units.common import arm_model  # the mount convention of the defaults
     files = sorted(SRC.glob("*.[ch]")) + sorted(cfmu.GLUE_DIR.glob("*.[ch]")) + [
-        HERE / "variables.py", HERE / "build.py", Path(spacecraft.__file__), Path(cfmu.__file__)]
+        HERE / "variables.py", HERE / "build.py", Path(arm_model.__file__), Path(cfmu.__file__)]
     return cfmu.digest(*files, " ".join(CFLAGS), extra)
 
 

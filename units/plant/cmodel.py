@@ -1,4 +1,5 @@
-"""ctypes access to the plant's C model (debug library) for the tests and bench.py.
+"""ctypes access to the plant's C model (debug library) for the tests and bench.py,
+and the plant's parameters as the pinocchio model they are compared with.
 
 The library is the same model sources as the FMUs plus src/debug_api.c; it is
 built on demand into fmus/.plant-debug/ (git-ignored).
@@ -12,6 +13,17 @@ import numpy as np
 
 from proxops.units.plant import build, variables
 
+
+def chaser_body(params: dict):
+    """The rigid chaser (propellant frozen) and arm of plant parameters ``params``:
+    the pinocchio model (arm_model.build_model) the tests and the benchmark
+    compare the plant with."""
+    from proxops.units.common.arm_model import Arm, ChaserBody, inertia_matrix
+    arm = Arm(*(float(x) for x in params["l_arm"]), link_masses_kg=tuple(float(m) for m in params["m_link"]),
+              link_radius_m=float(params["r_link"]), r_A0_C=np.asarray(params["r_A0_C"], float),
+              q_C_A0=np.asarray(params["q_C_A0"], float))
+    return ChaserBody(float(params["m_C"]), np.asarray(params["r_Ccom_C"], float),
+                      inertia_matrix(params["I_C_C"]), arm)
 
 
 def _build_dir() -> Path:

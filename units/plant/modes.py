@@ -1,7 +1,8 @@
 """In-situ mode frequencies of the assembled plant, measured in the time domain.
 
-`python -m proxops.units.plant.modes` excites one mode family at a time on the
-whole plant (chaser, arm, slosh, target, panels; free space so the orbit does
+`proxops bench plant-modes [--scenario S ...]` excites one mode family at a time
+on the whole plant of each scenario (its spacecraft data as the scenario file
+gives them, composed by the master) (chaser, arm, slosh, target, panels; free space so the orbit does
 not mix in) and reads its frequency off the zero crossings of the response:
 
 * target panels: both released from the same bend (symmetric: the bus recoils
@@ -20,25 +21,15 @@ not mix in) and reads its frequency off the zero crossings of the response:
 The numbers go into units/plant/README.md ("In-situ modes")."""
 from __future__ import annotations
 
-from pathlib import Path
+import argparse
 
 import numpy as np
 
-from proxops.units.common import spacecraft as sc
-from proxops.units.plant import variables
+from proxops.units.common.scenario_data import from_scenario
 from proxops.units.plant.cmodel import DebugPlant, load_library
 
 FREE = dict(gravity=False, gravity_gradient=False, j2=False, third_body=False, srp=False, drag=False,
             w_TO_T0=[0.0, 0.0, 0.0])
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
-
-
-def assembled(preset, scenario: str) -> dict:
-    """The plant's parameters in a nominal scenario: the preset's, overridden by
-    the scenario file's plant instance (e.g. the SC1 wings of sc1_geo.toml)."""
-    from proxops.master.compose import compose_file
-    plant = compose_file(SCENARIOS / scenario)["instance"]["plant"].get("parameters", {})
-    return {**variables.preset_parameters(preset), **plant}
 
 
 def _frequency(samples: np.ndarray, dt: float) -> float:
@@ -52,7 +43,8 @@ def _frequency(samples: np.ndarray, dt: float) -> float:
 def panel_modes(lib, params: dict, duration=20.0, dt=0.01) -> dict:
     out = {}
     for name, theta in (("symmetric", [0.01, -0.01]), ("antisymmetric", [0.01, 0.01])):
-        plant = DebugPlant(lib, **{**params, **FREE, "slosh_enabled": False, "theta_flex0": theta, "h_int": 0.002})
+        plant = DebugPlant(lib, **{**params, **FREE, "slosh_enabled": False, "theta_flex0": theta,
+                                   "h_int": 0.002})
         plant.initialize()
         y = []
         for _ in range(int(duration / dt)):
@@ -89,6 +81,7 @@ def slosh_modes(lib, params: dict, force_N: float, duration=400.0, dt=0.1) -> li
     for _ in range(n):
         d0 += [-np.cos(0.1), np.sin(0.1), 0.0]
     d0 += [-1.0, 0.0, 0.0] * (2 - n)
+    # the target far away: the chaser's thrust moves it, the target must not be hit
     plant = DebugPlant(lib, **{**params, **FREE, "flex_enabled": False, "d_slosh0_C": d0, "h_int": 0.01,
                                "r_T_O0": [200.0, 0.0, 0.0]})
     plant.initialize()
@@ -140,10 +133,22 @@ def joint_modes(lib, params: dict, duration=1.0, dt=1e-4) -> list[dict]:
     return out
 
 
-def main() -> None:
+# the surveys: each scenario's plant under a thrust of the order of its thrusters'
+# (SC2: 1 N class, SC1: 10 N class, two firing)
+SURVEYS = {"sc2-leo": 2.0, "sc1-geo": 20.0}
+
+
+def main(argv=None, compose=None) -> int:
+    ap = argparse.ArgumentParser(prog="proxops bench plant-modes", description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", action="append", help=f"scenario(s) (default: {', '.join(SURVEYS)})")
+    ap.add_argument("--force", type=float, help="thrust along x_C for the slosh survey, N "
+                                                "(default: 2 for sc2-leo, 20 for sc1-geo, else 2)")
+    args = ap.parse_args(argv)
     lib = load_library()
-    for name, preset, scenario, force in (("SC2", sc.SC2, "sc2_leo.toml", 2.0), ("SC1", sc.SC1, "sc1_geo.toml", 20.0)):
-        params = assembled(preset, scenario)
+    for name in args.scenario or list(SURVEYS):
+        force = args.force or SURVEYS.get(name, 2.0)
+        scenario = from_scenario(compose, name, "plant")
+        params = scenario   # FREE switches the environment off
         panels = panel_modes(lib, params)
         print(f"{name}: panels f_flex = {params['f_flex']} Hz (cantilevered) -> symmetric "
               f"{panels['symmetric']:.3f} Hz, antisymmetric {panels['antisymmetric']:.3f} Hz")
@@ -158,6 +163,4 @@ def main() -> None:
             print(f"{name}: gear of joint {j + 1}: sqrt(k/J_r) = {m['clamped_Hz']:.1f} Hz, two-mass "
                   f"{m['two_mass_Hz']:.1f} Hz, measured {m['measured_Hz']:.1f} Hz")
 
-
-if __name__ == "__main__":
-    main()
+    return 0

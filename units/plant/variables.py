@@ -4,9 +4,10 @@ Every FMU variable is listed once here (name, type, causality, size, unit, start
 description). :func:`c_header`, :func:`model_description_fmi2` and
 :func:`model_description_fmi3` are generated from it at build time (the XML by the
 project's one writer, :mod:`proxops.contract.cfmu.model_description`), so the two
-FMI versions and the C code cannot drift apart. Parameter defaults come from the SC2
-preset in :mod:`proxops.units.common.spacecraft` (unit defaults match
-SC2; sources in README.md).
+FMI versions and the C code cannot drift apart. The spacecraft data
+(:data:`SYSTEM_PARAMETERS`) come from the scenario's [system] table; their
+defaults here are neutral (README.md, "Where the data come from"), not a
+spacecraft.
 
 Value references are global and unique (FMI 3 requires it); every scalar has one.
 Real scalars live in the C array ``R[]``, Integer and Boolean scalars in ``I[]``.
@@ -19,8 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from proxops.contract.cfmu import model_description as md
-from proxops.units.common import spacecraft as sc
-from proxops.units.plant.slosh import SC1_SLOSH, SC2_SLOSH
+from proxops.units.common.arm_model import Q_Z_TO_X
 
 
 TIME_VR = 0  # FMI 3 independent variable
@@ -50,41 +50,48 @@ def _t(x) -> tuple:
     return tuple(float(v) for v in np.atleast_1d(np.asarray(x, dtype=float)).ravel())
 
 
-def _inertia6(m3) -> tuple:
-    m3 = np.asarray(m3, dtype=float)
-    return _t([m3[0, 0], m3[1, 1], m3[2, 2], m3[0, 1], m3[0, 2], m3[1, 2]])
+# Neutral defaults (README.md): the chaser and the target are homogeneous 1 m
+# cubes of 100 kg, the target without panels, no tanks, a unit arm on the +x_C
+# face, both on a 500 km equatorial orbit, 5 m apart
+_NEUTRAL_MASS_KG = 100.0
+_NEUTRAL_INERTIA6 = (_NEUTRAL_MASS_KG * 2.0 / 12.0,) * 3 + (0.0,) * 3  # kg m2: m (b^2 + c^2) / 12, 1 m edges
+
+# the spacecraft data: every scenario sets these from its [system] table
+SYSTEM_PARAMETERS = ("m_C", "I_C_C", "r_Ccom_C", "bus_dim_C", "array_dim_C", "r_imu_C",
+                     "l_arm", "m_link", "r_link", "r_A0_C", "q_C_A0",
+                     "n_tanks", "r_tank1_C", "r_tank2_C", "m_slosh", "f_slosh", "zeta_slosh",
+                     "m_T", "I_Tbus_T", "bus_dim_T", "m_panel", "panel_dim", "l_beam", "f_flex", "zeta_flex",
+                     "r_G_T", "q_T_G", "target_hold", "orbit_alt", "orbit_inc", "orbit_raan", "orbit_u0",
+                     "r_C_O0", "q_O_C0", "q0", "r_T_O0", "q_O_T0", "w_TO_T0")
 
 
 def _parameters() -> list[Var]:
-    s = sc.SC2
-    c, a, t = s.chaser, s.chaser.arm, s.target
-    tank = c.tanks[0]
     P = lambda name, start, unit=None, desc="", type="Real": Var(  # noqa: E731
         name, "parameter", type, len(_t(start)) if type == "Real" else 1, unit,
         _t(start) if type == "Real" else (start,), desc)
     I6 = "tensor entries [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (off-diagonal = -integral of x*y dm)"
     return [
         # chaser bus
-        P("m_C", c.mass_kg, "kg", "chaser bus mass incl. propellant (Table 4; slosh masses are taken out of it)"),
-        P("I_C_C", _inertia6(c.inertia_C), "kg.m2", "bus inertia about the bus CoM, in C, " + I6),
-        P("r_Ccom_C", c.r_Ccom_C, "m", "bus CoM relative to the bus centre C, in C (the true CoM)"),
+        P("m_C", _NEUTRAL_MASS_KG, "kg", "chaser bus mass incl. propellant (Table 4; slosh masses are taken out of it)"),
+        P("I_C_C", _NEUTRAL_INERTIA6, "kg.m2", "bus inertia about the bus CoM, in C, " + I6),
+        P("r_Ccom_C", [0.0, 0.0, 0.0], "m", "bus CoM relative to the bus centre C, in C (the true CoM)"),
         P("r_Cnom_C", [0.0, 0.0, 0.0], "m", "nominal bus CoM in C: the point the thrusters' tau_C is taken "
           "about (thrusters.r_com_C); F_C acts there, so the thrust torque about the true CoM "
           "includes (r_Cnom_C - r_Ccom_C) x F_C"),
-        P("bus_dim_C", c.bus_dims_m, "m", "bus box edges along x_C, y_C, z_C"),
-        P("array_dim_C", c.array_dims_m, "m", "chaser solar wing box per side along +-y_C (0 = none), root on the bus's +-y_C face"),
+        P("bus_dim_C", [1.0, 1.0, 1.0], "m", "bus box edges along x_C, y_C, z_C"),
+        P("array_dim_C", [0.0, 0.0, 0.0], "m", "chaser solar wing box per side along +-y_C (0 = none), root on the bus's +-y_C face"),
         P("m_array", 0.0, "kg", "mass of each chaser wing, inside m_C and I_C_C (0: massless and rigid, shapes and surface "
           "forces only)"),
         P("f_array", 0.5, "Hz", "wing out-of-plane bending frequency, cantilevered (hinge about x_C at the wing root; "
           "flex_enabled switches it with the panels')"),
         P("zeta_array", 0.01, "1", "wing damping ratio"),
-        P("r_imu_C", c.r_imu_C, "m", "IMU point in C (specific force output)"),
+        P("r_imu_C", [0.0, 0.0, 0.0], "m", "IMU point in C (specific force output)"),
         # arm
-        P("l_arm", a.lengths_m, "m", "arm lengths [li, l1, l2, lf, lo] (Table 4)"),
-        P("m_link", a.link_masses_kg, "kg", "masses of arm bodies 1..7"),
-        P("r_link", a.link_radius_m, "m", "radius of the solid-cylinder links"),
-        P("r_A0_C", a.r_A0_C, "m", "arm mount frame A0 origin in C"),
-        P("q_C_A0", a.q_C_A0, "1", "arm mount attitude (default z_A0 = +x_C)"),
+        P("l_arm", [0.2, 1.0, 1.0, 0.2, 0.2], "m", "arm lengths [li, l1, l2, lf, lo] (Table 4)"),
+        P("m_link", [1.0] * 7, "kg", "masses of arm bodies 1..7"),
+        P("r_link", 0.05, "m", "radius of the solid-cylinder links"),
+        P("r_A0_C", [0.5, 0.0, 0.0], "m", "arm mount frame A0 origin in C"),
+        P("q_C_A0", Q_Z_TO_X, "1", "arm mount attitude (default z_A0 = +x_C)"),
         # joint drives (README.md "Joint drives": maxon EC 45 flat 70 W behind a Harmonic Drive CSF-14-100)
         P("drive_model", 0, None, "0 = ideal joints (tau_q acts on the link); 1 = harmonic drive: tau_q acts on "
           "a rotor of inertia gear_ratio^2 J_motor, coupled to the link by the gear spring, with friction", "Integer"),
@@ -101,40 +108,40 @@ def _parameters() -> list[Var]:
         P("slosh_enabled", True, None, "propellant sloshing modes active (else frozen at their rest points)", "Boolean"),
         P("slosh_model", 1, None, "1 = 3-D pendulum hinged at the tank centre, frequency following the bus "
           "acceleration (paper §5, default); 0 = isotropic spring-mass at f_slosh", "Integer"),
-        P("n_tanks", len(c.tanks), None, "number of tanks with a slosh mode (0..2)", "Integer"),
-        P("r_tank1_C", SC2_SLOSH[0]["r_tank_C"], "m", "tank 1 centre in C (pendulum hinge; spring-mass rest point)"),
+        P("n_tanks", 0, None, "number of tanks with a slosh mode (0..2)", "Integer"),
+        P("r_tank1_C", [0.0, 0.0, 0.0], "m", "tank 1 centre in C (pendulum hinge; spring-mass rest point)"),
         P("r_tank2_C", [0.0, 0.0, 0.0], "m", "tank 2 centre in C"),
-        P("m_slosh", [SC2_SLOSH[0]["m_slosh"], 0.0], "kg", "slosh (pendulum) masses of tanks 1, 2, part of m_C "
+        P("m_slosh", [0.0, 0.0], "kg", "slosh (pendulum) masses of tanks 1, 2, part of m_C "
           "(units/plant/slosh.py: first-mode mass from fill and tank geometry)"),
-        P("f_slosh", [SC2_SLOSH[0]["f_slosh"], SC2_SLOSH[0]["f_slosh"]], "Hz", "pendulum: first-mode slosh frequency "
+        P("f_slosh", [1.0, 1.0], "Hz", "pendulum: first-mode slosh frequency "
           "at 1 g (9.80665 m/s2), giving the length L = g0/(2 pi f)^2, in flight f sqrt(a/g0); spring-mass: "
           "the natural frequency"),
-        P("zeta_slosh", [tank.slosh_zeta, tank.slosh_zeta], "1", "slosh damping ratios (pendulum: at the "
+        P("zeta_slosh", [0.05, 0.05], "1", "slosh damping ratios (pendulum: at the "
           "acceleration the tank feels)"),
         P("d_slosh0_C", [-1.0, 0.0, 0.0, -1.0, 0.0, 0.0], "1", "pendulum: initial direction hinge -> slosh mass "
           "in C (tank 1 xyz, tank 2 xyz; normalised), at rest relative to the bus; its rest point for the mass budget"),
         # target
-        P("m_T", t.mass_kg, "kg", "target total mass, panels included"),
-        P("I_Tbus_T", _inertia6(t.bus_inertia_T), "kg.m2", "target bus (without panels) inertia about its CoM, in T, " + I6),
+        P("m_T", _NEUTRAL_MASS_KG, "kg", "target total mass, panels included"),
+        P("I_Tbus_T", _NEUTRAL_INERTIA6, "kg.m2", "target bus (without panels) inertia about its CoM, in T, " + I6),
         P("r_Tcom_T", [0.0, 0.0, 0.0], "m", "target bus CoM relative to T (the bus centre, where the grapple, "
           "panels and markers are placed), in T: the true CoM the nominal models do not know"),
-        P("bus_dim_T", t.bus_dims_m, "m", "target bus box edges"),
-        P("m_panel", t.panel_mass_kg, "kg", "mass of each of the two panels (inside m_T)"),
-        P("panel_dim", t.panel_dims_m, "m", "panel box edges (x_T, y_T, z_T); panels along +-y_T"),
-        P("l_beam", t.beam_length_m, "m", "massless beam from the bus face to the panel edge"),
+        P("bus_dim_T", [1.0, 1.0, 1.0], "m", "target bus box edges"),
+        P("m_panel", 0.0, "kg", "mass of each of the two panels (inside m_T)"),
+        P("panel_dim", [0.0, 0.0, 0.0], "m", "panel box edges (x_T, y_T, z_T); panels along +-y_T"),
+        P("l_beam", 0.0, "m", "massless beam from the bus face to the panel edge"),
         P("flex_enabled", True, None, "panel bending modes active (else panels rigid)", "Boolean"),
-        P("f_flex", t.flex_freq_Hz, "Hz", "panel out-of-plane bending frequency (hinge about x_T at the beam root)"),
-        P("zeta_flex", t.flex_zeta, "1", "panel damping ratio"),
-        P("r_G_T", t.r_G_T, "m", "grasping point in T"),
-        P("q_T_G", t.q_T_G, "1", "grasping frame attitude (z_G into the target)"),
+        P("f_flex", 0.5, "Hz", "panel out-of-plane bending frequency (hinge about x_T at the beam root)"),
+        P("zeta_flex", 0.01, "1", "panel damping ratio"),
+        P("r_G_T", [-0.5, 0.0, 0.0], "m", "grasping point in T"),
+        P("q_T_G", Q_Z_TO_X, "1", "grasping frame attitude (z_G into the target)"),
         P("target_hold", False, None, "target AOCS holds q_O_T0 (SC1); switched off at capture", "Boolean"),
         P("hold_wn", 0.2, "rad/s", "target attitude hold bandwidth"),
         P("hold_zeta", 0.9, "1", "target attitude hold damping"),
         # orbit and environment
-        P("orbit_alt", s.orbit.altitude_m, "m", "reference circular orbit altitude above R_E"),
-        P("orbit_inc", s.orbit.inclination_rad, "rad", "reference orbit inclination"),
-        P("orbit_raan", s.orbit.raan_rad, "rad", "reference orbit right ascension of the ascending node"),
-        P("orbit_u0", s.orbit.arg_latitude0_rad, "rad", "argument of latitude at t = 0"),
+        P("orbit_alt", 500e3, "m", "reference circular orbit altitude above R_E"),
+        P("orbit_inc", 0.0, "rad", "reference orbit inclination"),
+        P("orbit_raan", 0.0, "rad", "reference orbit right ascension of the ascending node"),
+        P("orbit_u0", 0.0, "rad", "argument of latitude at t = 0"),
         P("mu_E", 3.986004418e14, "m3/s2", "Earth gravitational parameter"),
         P("R_E", 6378137.0, "m", "Earth equatorial radius"),
         P("J2_E", 1.08262668e-3, "1", "Earth J2"),
@@ -167,17 +174,17 @@ def _parameters() -> list[Var]:
         P("h_int", 1e-3, "s", "maximum internal step (each communication step is split evenly)"),
         P("integrator", 1, None, "1 = Bogacki-Shampine (3rd order, the paper's ode3; default), 0 = RK4", "Integer"),
         # initial state (in O)
-        P("r_C_O0", s.r_C_O0, "m", "initial chaser centre position in O"),
+        P("r_C_O0", [-5.0, 0.0, 0.0], "m", "initial chaser centre position in O"),
         P("v_C_O0", [0.0, 0.0, 0.0], "m/s", "initial chaser velocity relative to O, in O"),
-        P("q_O_C0", s.q_O_C0, "1", "initial chaser attitude"),
+        P("q_O_C0", [1.0, 0.0, 0.0, 0.0], "1", "initial chaser attitude"),
         P("w_CO_C0", [0.0, 0.0, 0.0], "rad/s", "initial chaser rate relative to O, in C"),
-        P("q0", s.q0_rad, "rad", "initial joint angles"),
+        P("q0", np.zeros(7), "rad", "initial joint angles"),
         P("qd0", np.zeros(7), "rad/s", "initial joint rates"),
-        P("r_T_O0", s.r_T_O0, "m", "initial position of T (the target bus centre) in O"),
+        P("r_T_O0", [0.0, 0.0, 0.0], "m", "initial position of T (the target bus centre) in O"),
         P("v_T_O0", [0.0, 0.0, 0.0], "m/s", "initial velocity of the target's CoM relative to O, in O "
           "(= T's when r_Tcom_T is zero)"),
-        P("q_O_T0", s.q_O_T0, "1", "initial target attitude"),
-        P("w_TO_T0", t.w_TO_T0, "rad/s", "initial target rate relative to O, in T"),
+        P("q_O_T0", [1.0, 0.0, 0.0, 0.0], "1", "initial target attitude"),
+        P("w_TO_T0", [0.0, 0.0, 0.0], "rad/s", "initial target rate relative to O, in T"),
         P("u_slosh0", np.zeros(6), "m", "spring-mass model: initial slosh mass displacements from the tank centres, "
           "in C (tank 1 xyz, tank 2 xyz); the pendulum starts along d_slosh0_C"),
         P("ud_slosh0", np.zeros(6), "m/s", "spring-mass model: initial slosh mass velocities relative to the bus, in C"),
@@ -420,57 +427,8 @@ if __name__ == "__main__":
         print(contract_toml(), end="")
 
 
-def preset_parameters(scenario: "sc.Scenario") -> dict:
-    """FMU parameter values (structured scalar names) for a spacecraft preset of
-    units/common/spacecraft.py, e.g. ``preset_parameters(spacecraft.SC1)`` for
-    a scenario file or ``fmpy.simulate_fmu(start_values=...)``."""
-    c, a, t, o = scenario.chaser, scenario.chaser.arm, scenario.target, scenario.orbit
-    tanks = list(c.tanks) + [None, None]
-    # the slosh pendulums of units/plant/slosh.py for the two paper scenarios
-    pend = {"sc2-leo": SC2_SLOSH, "sc1-geo": SC1_SLOSH}.get(scenario.name)
-    values = {
-        "m_C": c.mass_kg, "I_C_C": _inertia6(c.inertia_C), "r_Ccom_C": c.r_Ccom_C,
-        "bus_dim_C": c.bus_dims_m, "array_dim_C": c.array_dims_m, "r_imu_C": c.r_imu_C,
-        "l_arm": a.lengths_m, "m_link": a.link_masses_kg, "r_link": a.link_radius_m,
-        "r_A0_C": a.r_A0_C, "q_C_A0": a.q_C_A0,
-        "n_tanks": len(c.tanks),
-        "r_tank1_C": tanks[0].r_tank_C if tanks[0] else np.zeros(3),
-        "r_tank2_C": tanks[1].r_tank_C if tanks[1] else np.zeros(3),
-        "m_slosh": [tk.slosh_mass_kg if tk else 0.0 for tk in tanks[:2]],
-        "f_slosh": [tk.slosh_freq_Hz if tk else 0.2 for tk in tanks[:2]],
-        # the spacecraft presets' tanks are spring-mass modes; the paper scenarios use the pendulums
-        "slosh_model": 1 if pend else 0,
-        "zeta_slosh": [tk.slosh_zeta if tk else 0.05 for tk in tanks[:2]],
-        "m_T": t.mass_kg, "I_Tbus_T": _inertia6(t.bus_inertia_T), "bus_dim_T": t.bus_dims_m,
-        "m_panel": t.panel_mass_kg, "panel_dim": t.panel_dims_m, "l_beam": t.beam_length_m,
-        "f_flex": t.flex_freq_Hz, "zeta_flex": t.flex_zeta, "r_G_T": t.r_G_T, "q_T_G": t.q_T_G,
-        "target_hold": scenario.target_attitude_hold,
-        "orbit_alt": o.altitude_m, "orbit_inc": o.inclination_rad, "orbit_raan": o.raan_rad,
-        "orbit_u0": o.arg_latitude0_rad,
-        "r_C_O0": scenario.r_C_O0, "q_O_C0": scenario.q_O_C0, "q0": scenario.q0_rad,
-        "r_T_O0": scenario.r_T_O0, "q_O_T0": scenario.q_O_T0, "w_TO_T0": t.w_TO_T0,
-        # GEO: no atmosphere worth modelling
-        "drag": False,
-    }
-    if pend:
-        for k, tank in enumerate(pend):
-            values[f"r_tank{k + 1}_C"] = tank["r_tank_C"]
-        values["m_slosh"] = [tk["m_slosh"] for tk in pend] + [0.0] * (2 - len(pend))
-        values["f_slosh"] = [tk["f_slosh"] for tk in pend] + [pend[0]["f_slosh"]] * (2 - len(pend))
-    out = {}
-    for name, value in values.items():
-        arr = np.atleast_1d(np.asarray(value, dtype=float) if not isinstance(value, bool) else value)
-        if arr.size == 1 and not any(v.name == name and v.size > 1 for v in VARIABLES):
-            val = arr.item()
-            var = next(v for v in VARIABLES if v.name == name)
-            out[name] = bool(val) if var.type == "Boolean" else int(val) if var.type == "Integer" else float(val)
-        else:
-            out.update({f"{name}[{k + 1}]": float(x) for k, x in enumerate(arr)})
-    return out
-
-
 def parameter_table_md() -> str:
-    """Markdown table of every parameter with its SC2 default (for README.md)."""
+    """Markdown table of every parameter with its neutral default (for README.md)."""
     def fmt(v: Var) -> str:
         if v.type == "Boolean":
             return "true" if v.start[0] else "false"
@@ -479,7 +437,7 @@ def parameter_table_md() -> str:
         vals = [f"{x:.6g}" for x in v.start]
         return vals[0] if len(vals) == 1 else "[" + ", ".join(vals) + "]"
 
-    rows = ["| parameter | unit | SC2 default | meaning |", "| --- | --- | --- | --- |"]
+    rows = ["| parameter | unit | default | meaning |", "| --- | --- | --- | --- |"]
     for v in VARIABLES:
         if v.causality == "parameter":
             unit = v.unit or ("Boolean" if v.type == "Boolean" else "Integer")

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from proxops.units.build import build_unit
-from proxops.units.camera import presets, testing
+from proxops.units.camera import testing
+from proxops.units.camera.tests import scenario_configs as cameras
 from proxops.units.camera.model import CameraModel
 from proxops.units.common import quaternion as quat
 from proxops.units.common.tests.fmu_helpers import Driven
@@ -18,9 +19,17 @@ def fmu():
     return build_unit("camera")
 
 
+def _driven(fmu, name: str, camera: str) -> Driven:
+    """The FMU instantiated with the scenario's parameters of ``camera``."""
+    d = Driven(fmu, instance_name=name)
+    for key, value in cameras.fmu_parameters(camera).items():
+        d.set(key, value)
+    return d
+
+
 @pytest.fixture
 def unit(fmu):
-    d = Driven(fmu, instance_name="cs")
+    d = _driven(fmu, "cs", "sc2_body")
     yield d
     d.close()
 
@@ -39,7 +48,7 @@ def _truth_inputs(model, k):
 def test_measures_the_tumbling_target_through_fmi(unit, tmp_path):
     unit.set("save_frames", [True])
     unit.set("frame_dir", [str(tmp_path)])   # the master's side channel (a String parameter)
-    reference = CameraModel(presets.sc2_body())
+    reference = CameraModel(cameras.sc2_body())
     p0 = _truth_inputs(reference, 0)
     unit.initialise(r_B_O=p0.r_B_O.tolist(), q_O_B=p0.q_O_B.tolist(), r_T_O=p0.r_T_O.tolist(),
                     q_O_T=p0.q_O_T.tolist())
@@ -69,7 +78,7 @@ def test_bad_quaternion_input_is_named(unit):
 def test_fmu_state_rolls_back(unit):
     """get/set FMU state: stepping again from a snapshot gives the same bits
     (the matching prior and the latency queue are part of the state)."""
-    reference = CameraModel(presets.sc2_body())
+    reference = CameraModel(cameras.sc2_body())
     unit.set("latency", [0.3])
     p = _truth_inputs(reference, 0)
     unit.initialise(r_B_O=p.r_B_O.tolist(), q_O_B=p.q_O_B.tolist(), r_T_O=p.r_T_O.tolist(),
@@ -95,12 +104,9 @@ def test_fmu_state_rolls_back(unit):
 def test_body_and_arm_instances_side_by_side(fmu):
     """The FMU is used twice in one process (CS on C, AS on E): two instances
     with their own parameters measure their own feature frames."""
-    body_ref, arm_ref = CameraModel(presets.sc2_body()), CameraModel(presets.sc2_arm())
-    body, arm = Driven(fmu, instance_name="cs"), Driven(fmu, instance_name="as")
+    body_ref, arm_ref = CameraModel(cameras.sc2_body()), CameraModel(cameras.sc2_arm())
+    body, arm = _driven(fmu, "cs", "sc2_body"), _driven(fmu, "as", "sc2_arm")
     try:
-        for name, value in (("r_S_B", arm_ref.cfg.r_S_B), ("q_B_S", arm_ref.cfg.q_B_S),
-                            ("r_F_T", arm_ref.cfg.r_F_T), ("q_T_F", arm_ref.cfg.q_T_F)):
-            arm.set(name, [float(v) for v in value])
         g = arm_ref.cfg.r_G_T
         p_arm = testing.poses_for(arm_ref, g + np.array([-0.4, 0.02, 0.05]), g + np.array([0.0, 0.0, 0.05]))
         p_body = _truth_inputs(body_ref, 1)
@@ -130,16 +136,14 @@ def test_non_finite_position_input_is_named(unit):
     assert any(s == 3 and "r_T_O" in m for s, m in unit.messages), unit.messages
 
 
-def test_preset_parameters_reach_the_fmu(fmu):
-    """presets.fmu_parameters names every FMU parameter correctly: the SC1 body
-    camera set through FMI measures what the plain model measures."""
+def test_scenario_parameters_reach_the_fmu(fmu):
+    """Every spacecraft parameter a scenario sets reaches the model under its
+    slave name: the SC1 body camera set through FMI measures what the plain
+    model built from the same parameters measures."""
     from proxops.units.camera.geometry import Poses
-    cfg = presets.sc1_body()
-    reference = CameraModel(cfg)
-    d = Driven(fmu, instance_name="sc1_cs")
+    reference = CameraModel(cameras.sc1_body())
+    d = _driven(fmu, "sc1_cs", "sc1_body")
     try:
-        for name, value in presets.scenario_parameters("sc1_body").items():
-            d.set(name, value if isinstance(value, list) else [value])
         p = Poses(np.array([-5.1, 0.0, 0.0]), quat.IDENTITY.copy(), np.zeros(3), quat.IDENTITY.copy())
         d.initialise(r_B_O=p.r_B_O.tolist())
         expected = reference.step(0.0, p, 0.0)

@@ -5,7 +5,8 @@ import cv2
 import pytest
 import numpy as np
 
-from proxops.units.camera import presets, testing
+from proxops.units.camera import testing
+from proxops.units.camera.tests import scenario_configs as cameras
 from proxops.units.camera.model import CameraModel
 from proxops.units.common import quaternion as quat
 
@@ -16,7 +17,7 @@ def _poses(model):
 
 
 def test_latency_delays_publication_and_stamps_image_time():
-    model = CameraModel(presets.sc2_body(latency_s=0.3))
+    model = CameraModel(cameras.sc2_body(latency_s=0.3))
     p = _poses(model)
     out = [model.step(0.2 * k, p, 0.2 * (k + 1)) for k in range(4)]
     assert not out[0]["valid"] and out[0]["t_image"] == -1.0  # image at 0.0 due at 0.3 > 0.2
@@ -27,7 +28,7 @@ def test_latency_delays_publication_and_stamps_image_time():
 
 
 def test_invalid_frame_outputs_no_pose():
-    model = CameraModel(presets.sc2_body())
+    model = CameraModel(cameras.sc2_body())
     p = testing.poses_for(model, np.array([-2.0, 0.0, 0.0]), np.array([-2.0, 0.0, 3.0]))  # looking away
     out = model.step(0.0, p, 0.2)
     assert out["valid"] is False and out["n_markers"] == 0
@@ -36,7 +37,7 @@ def test_invalid_frame_outputs_no_pose():
 
 
 def test_frames_are_saved_with_documented_names(tmp_path):
-    model = CameraModel(presets.sc2_body(save_frames=True, frame_dir=str(tmp_path), frame_tag="cs",
+    model = CameraModel(cameras.sc2_body(save_frames=True, frame_dir=str(tmp_path), frame_tag="cs",
                                          debug_overlay=True))
     model.step(0.5, _poses(model), 0.7)
     files = sorted(os.listdir(tmp_path))
@@ -48,8 +49,8 @@ def test_frames_are_saved_with_documented_names(tmp_path):
 
 def test_mount_offset_is_applied():
     """Moving the camera on its host moves the measured pose the same way."""
-    base = CameraModel(presets.sc2_body())
-    shifted = CameraModel(presets.sc2_body(r_S_B=base.cfg.r_S_B + np.array([0.0, 0.0, 0.1])))
+    base = CameraModel(cameras.sc2_body())
+    shifted = CameraModel(cameras.sc2_body(r_S_B=base.cfg.r_S_B + np.array([0.0, 0.0, 0.1])))
     p = testing.poses_for(base, np.array([-2.0, 0.05, 0.02]), np.zeros(3))
     r0, _ = base.true_feature_pose(p)
     r1, _ = shifted.true_feature_pose(p)
@@ -60,8 +61,8 @@ def test_mount_offset_is_applied():
 
 
 def test_motion_blur_smears_a_moving_target():
-    sharp = CameraModel(presets.sc2_body())
-    blurred = CameraModel(presets.sc2_body(optics=presets.sc2_body().optics.__class__(exposure_s=0.05)))
+    sharp = CameraModel(cameras.sc2_body())
+    blurred = CameraModel(cameras.sc2_body(optics=cameras.sc2_body().optics.__class__(exposure_s=0.05)))
     for k, y in enumerate([0.0, 0.2]):  # 1 m/s across the view
         p = testing.poses_for(sharp, np.array([-2.0, y, 0.0]), np.array([0.0, y, 0.0]))
         p = p.__class__(p.r_B_O, p.q_O_B, np.array([0.0, -y, 0.0]), p.q_O_T)
@@ -75,10 +76,10 @@ def test_motion_blur_smears_a_moving_target():
 def test_calibration_error_biases_the_range_as_expected():
     """Image formed with a 1 % longer focal length than the pipeline assumes:
     the target looks 1 % larger, so the measured range is 1 % short."""
-    p = testing.poses_for(CameraModel(presets.sc2_body()), np.array([-2.0, 0.1, 0.05]), np.zeros(3),
+    p = testing.poses_for(CameraModel(cameras.sc2_body()), np.array([-2.0, 0.1, 0.05]), np.zeros(3),
                           q_O_T=quat.from_axis_angle([0, 1, 0], 0.4))
-    nominal = CameraModel(presets.sc2_body()).step(0.0, p, 0.2)
-    biased = CameraModel(presets.sc2_body(calib_focal_error=0.01)).step(0.0, p, 0.2)
+    nominal = CameraModel(cameras.sc2_body()).step(0.0, p, 0.2)
+    biased = CameraModel(cameras.sc2_body(calib_focal_error=0.01)).step(0.0, p, 0.2)
     assert nominal["valid"] and biased["valid"]
     ratio = np.linalg.norm(biased["r_F_S"]) / np.linalg.norm(nominal["r_F_S"])
     assert ratio == pytest.approx(1.0 / 1.01, abs=2e-3)
@@ -88,7 +89,7 @@ def test_a_failing_frame_is_lost_not_fatal(monkeypatch):
     """An exception inside the image processing loses that frame (valid =
     false, reason recorded) instead of stopping the unit."""
     import cv2 as _cv2
-    model = CameraModel(presets.sc2_body())
+    model = CameraModel(cameras.sc2_body())
     p = _poses(model)
 
     def broken(*args, **kwargs):

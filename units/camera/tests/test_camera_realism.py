@@ -3,7 +3,8 @@ sun seen from the reference orbit with the plant's Earth shadow."""
 import numpy as np
 import pytest
 
-from proxops.units.camera import presets, testing
+from proxops.units.camera import testing
+from proxops.units.camera.tests import scenario_configs as cameras
 from proxops.units.camera.model import CameraModel, SunModel
 from proxops.units.common import quaternion as quat
 from proxops.units.common.frames import R_EARTH, CircularOrbit
@@ -20,8 +21,8 @@ def test_mounting_error_turns_the_measurement_by_the_error():
     """The host is placed for the nominal mount; the camera is turned by 5.7 deg
     about y_S: the measured attitude is off the nominal truth by that much and
     agrees with the truth of the true mount."""
-    nominal = CameraModel(presets.sc2_body())
-    turned = CameraModel(presets.sc2_body(mount_error_rotvec_rad=np.array([0.0, 0.1, 0.0]),
+    nominal = CameraModel(cameras.sc2_body())
+    turned = CameraModel(cameras.sc2_body(mount_error_rotvec_rad=np.array([0.0, 0.1, 0.0]),
                                           mount_error_r_m=np.array([0.01, 0.0, 0.0])))
     p = _poses(nominal)
     out = turned.step(0.0, p, 0.2)
@@ -34,7 +35,7 @@ def test_mounting_error_turns_the_measurement_by_the_error():
 
 
 def test_outage_loses_frames_in_the_window_only():
-    model = CameraModel(presets.sc2_body(outage_start_s=0.4, outage_end_s=0.8))
+    model = CameraModel(cameras.sc2_body(outage_start_s=0.4, outage_end_s=0.8))
     p = _poses(model)
     valid = [model.step(0.2 * k, p, 0.2 * (k + 1))["valid"] for k in range(6)]
     assert valid == [True, True, False, False, True, True]
@@ -78,8 +79,8 @@ def test_the_plants_sun_replaces_the_fixed_direction():
 
 
 def test_eclipse_darkens_the_frame_and_loses_the_aruco_fix():
-    lit = CameraModel(presets.sc2_body(sun=SunModel(np.array([1.0, 0.0, 0.0]), LEO)))
-    dark = CameraModel(presets.sc2_body(sun=SunModel(np.array([-1.0, 0.0, 0.0]), LEO)))
+    lit = CameraModel(cameras.sc2_body(sun=SunModel(np.array([1.0, 0.0, 0.0]), LEO)))
+    dark = CameraModel(cameras.sc2_body(sun=SunModel(np.array([-1.0, 0.0, 0.0]), LEO)))
     p = _poses(lit)
     img_lit, m_lit = lit.capture(0.0, p)
     img_dark, m_dark = dark.capture(0.0, p)
@@ -89,7 +90,7 @@ def test_eclipse_darkens_the_frame_and_loses_the_aruco_fix():
 
 def test_frame_clock_takes_images_at_its_own_period():
     from proxops.units.camera.slave import CameraSlave  # noqa: F401 (the FMU path is tested in test_camera_fmu)
-    model = CameraModel(presets.sc2_body(latency_s=0.1))
+    model = CameraModel(cameras.sc2_body(latency_s=0.1))
     p = _poses(model)
     # what the slave does with frame_period = 0.2 at a 0.05 s step: images at 0, 0.2, ...
     out, next_t = [], 0.0
@@ -111,7 +112,7 @@ def test_line_kernel_blur_matches_the_subframe_average():
     from proxops.units.camera import render as rd
     images = {}
     for n in (1, 16):
-        model = CameraModel(presets.sc2_body(optics=rd.Optics(exposure_s=0.05, blur_subframes=n, read_noise_dn=0.0)))
+        model = CameraModel(cameras.sc2_body(optics=rd.Optics(exposure_s=0.05, blur_subframes=n, read_noise_dn=0.0)))
         for k, y in enumerate([0.0, 0.2]):
             p = testing.poses_for(model, np.array([-2.0, y, 0.0]), np.array([0.0, y, 0.0]))
             p = p.__class__(p.r_B_O, p.q_O_B, np.array([0.0, -y, 0.0]), p.q_O_T)
@@ -119,8 +120,8 @@ def test_line_kernel_blur_matches_the_subframe_average():
         images[n] = img.astype(float)
         if n == 1:
             assert 50.0 < model.renderer.last_smear_px < 65.0
-    sharp = CameraModel(presets.sc2_body(optics=rd.Optics(read_noise_dn=0.0))).renderer.render_clean(
-        CameraModel(presets.sc2_body()).view(p))
+    sharp = CameraModel(cameras.sc2_body(optics=rd.Optics(read_noise_dn=0.0))).renderer.render_clean(
+        CameraModel(cameras.sc2_body()).view(p))
     # the corners span 1.5-2.5 m in depth (44-73 px of smear) where the kernel
     # uses their mean: measured 0.94 DN mean difference against 3.7 DN of blur
     diff = np.abs(images[1] - images[16]).mean()
@@ -139,7 +140,7 @@ def _arm(host_is_ee=False):
 def test_arm_capsules_follow_the_shared_kinematics():
     from proxops.units.common import arm_model
     arm = _arm()
-    model = CameraModel(presets.sc2_body(arm=arm))
+    model = CameraModel(cameras.sc2_body(arm=arm))
     caps = arm.capsules_S(SC2_Q0, model.r_S_B_true, model.R_B_S)
     r_E_C, _ = arm_model.end_effector_C(arm._arm(), SC2_Q0)
     assert np.allclose(caps[-1][1], model.R_B_S.T @ (r_E_C - model.r_S_B_true), atol=1e-12)
@@ -154,11 +155,11 @@ def test_the_arm_hides_the_markers_behind_it():
     of the 20 cm marker as the body camera sees it: the arm is drawn over the
     target, and a link right across the marker loses the fix."""
     from proxops.units.camera import render as rd
-    model = CameraModel(presets.sc2_body(arm=_arm()))
+    model = CameraModel(cameras.sc2_body(arm=_arm()))
     p = _poses(model)
     p = p.__class__(p.r_B_O, p.q_O_B, p.r_T_O, p.q_O_T, SC2_Q0)
     img_arm, _ = model.capture(0.0, p)
-    img_bare, m_bare = CameraModel(presets.sc2_body()).capture(0.0, p)
+    img_bare, m_bare = CameraModel(cameras.sc2_body()).capture(0.0, p)
     assert m_bare.valid and np.mean(img_arm != img_bare) > 0.01
     view = model.view(p)
     r_marker_S = view.to_S(np.array([[-0.5, 0.0, 0.0]]))[0]  # centre of the -x_T face
@@ -171,8 +172,8 @@ def test_the_arm_hides_the_markers_behind_it():
 def test_earth_fills_the_view_toward_nadir_only():
     from proxops.units.common.frames import R_EARTH
     R = R_EARTH + 1210e3
-    model = CameraModel(presets.sc2_body(earth_orbit_radius_m=R,
-                                         optics=presets.sc2_body().optics.__class__(sun_dir_O=[0.0, 0.0, -1.0])))
+    model = CameraModel(cameras.sc2_body(earth_orbit_radius_m=R,
+                                         optics=cameras.sc2_body().optics.__class__(sun_dir_O=[0.0, 0.0, -1.0])))
     def frame(boresight_O):
         z = np.asarray(boresight_O, float)
         x = np.cross([0.0, 1.0, 0.0], z) if abs(z[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
@@ -201,7 +202,7 @@ def test_earth_limb_on_the_coarse_grid_is_where_every_ray_puts_it():
     import cv2
     from proxops.units.camera import render as rd
     from proxops.units.common.frames import R_EARTH
-    model = CameraModel(presets.sc2_body())
+    model = CameraModel(cameras.sc2_body())
     ren = model.renderer
     cam = model.cfg.camera
     R = R_EARTH + 1210e3

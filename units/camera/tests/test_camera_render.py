@@ -2,13 +2,14 @@
 import numpy as np
 import pytest
 
-from proxops.units.camera import markers as mk, presets, render as rd, testing
+from proxops.units.camera import markers as mk, render as rd, testing
+from proxops.units.camera.tests import scenario_configs as cameras
 from proxops.units.camera.model import CameraModel
 
 
 @pytest.fixture(scope="module")
 def model():
-    return CameraModel(presets.sc2_body())
+    return CameraModel(cameras.sc2_body())
 
 
 def _view(model, camera_T, look_T=(0.0, 0.0, 0.0)):
@@ -43,7 +44,8 @@ def test_empty_sky_when_target_behind_camera(model):
 def test_only_front_faces_are_drawn(model):
     """From -x_T on the axis only the -x_T face is visible: the image of the
     bus is the projected -x_T square (back faces culled, no bleed)."""
-    bare = CameraModel(presets.sc2_body(geometry=mk.TargetGeometry(panel_size_m=np.zeros(2))))
+    bus = cameras.sc2_body().geometry.bus_size_m
+    bare = CameraModel(cameras.sc2_body(geometry=mk.TargetGeometry(bus, np.zeros(2), 0.0)))
     view = _view(bare, [-3.0, 0.0, 0.0])
     img = bare.renderer.render_clean(view)
     face = bare.renderer.faces["-x"]
@@ -74,8 +76,8 @@ def test_panel_hides_the_bus_behind_it(model):
 
 
 def test_lens_distortion_moves_features_outward():
-    cfg = presets.sc2_body(camera=rd.PinholeCamera(dist_coeffs=np.array([0.1, 0.0, 0.0, 0.0, 0.0])))
-    distorted, ideal = CameraModel(cfg), CameraModel(presets.sc2_body())
+    cfg = cameras.sc2_body(camera=rd.PinholeCamera(dist_coeffs=np.array([0.1, 0.0, 0.0, 0.0, 0.0])))
+    distorted, ideal = CameraModel(cfg), CameraModel(cameras.sc2_body())
     view = _view(ideal, [-2.0, 0.0, 0.0], look_T=[-0.5, 0.35, 0.35])
     a = ideal.renderer.render_clean(view) > 50
     b = distorted.renderer.render_clean(view) > 50
@@ -86,13 +88,13 @@ def test_bad_parameters_are_refused():
     with pytest.raises(ValueError, match="fov_x_rad"):
         rd.PinholeCamera(fov_x_rad=4.0)
     with pytest.raises(ValueError, match="marker_set"):
-        presets.sc2_body(marker_set=9)
+        cameras.sc2_body(marker_set=9)
     with pytest.raises(ValueError, match="bus_size_m"):
-        mk.TargetGeometry(bus_size_m=np.array([1.0, -1.0, 1.0]))
+        mk.TargetGeometry(bus_size_m=np.array([1.0, -1.0, 1.0]), panel_size_m=np.zeros(2), beam_length_m=0.0)
 
 
 def test_small_marker_sits_beside_the_grapple_and_clear_of_the_big_one():
-    geometry = mk.TargetGeometry()
+    geometry = cameras.sc2_body().geometry  # a 1 m bus: the -x face at x_T = -0.5 m
     for r_G_T in ([-0.6, 0.0, 0.0], [-0.6, 0.1, 0.3]):
         ms = mk.sc2_aruco(geometry, r_G_T)
         small = [m for m in ms.aruco if m.marker_id == 4][0]

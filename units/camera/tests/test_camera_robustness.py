@@ -4,7 +4,8 @@ and every fix it gives is right within its own predicted sigmas."""
 import numpy as np
 import pytest
 
-from proxops.units.camera import presets, testing
+from proxops.units.camera import testing
+from proxops.units.camera.tests import scenario_configs as cameras
 from proxops.units.camera.model import CameraModel
 from proxops.units.camera.vision import Prior
 from proxops.units.common import quaternion as quat
@@ -28,7 +29,7 @@ def _random_view(model, rng, body: bool):
 
 @pytest.mark.parametrize("preset", ["sc2_body", "sc2_arm", "sc1_body", "sc1_arm"])
 def test_random_views_never_give_a_wrong_fix(preset):
-    model = CameraModel(presets.PRESETS[preset]())
+    model = CameraModel(cameras.PRESETS[preset]())
     rng = np.random.default_rng(2024)
     n_valid = 0
     for k in range(40):

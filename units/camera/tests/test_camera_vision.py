@@ -3,7 +3,8 @@ poses when the markers cannot be seen."""
 import numpy as np
 import pytest
 
-from proxops.units.camera import presets, testing
+from proxops.units.camera import testing
+from proxops.units.camera.tests import scenario_configs as cameras
 from proxops.units.camera.model import CameraModel
 from proxops.units.camera.vision import Prior
 from proxops.units.common import quaternion as quat
@@ -13,7 +14,7 @@ DEG = np.pi / 180.0
 
 @pytest.fixture(scope="module")
 def sc2_body():
-    return CameraModel(presets.sc2_body())
+    return CameraModel(cameras.sc2_body())
 
 
 def _measure(model, poses, t=0.0, prior=None):
@@ -67,7 +68,7 @@ def test_sc2_aruco_grid_accuracy(sc2_body, range_m):
 
 
 def test_sc2_arm_camera_sees_grapple_markers():
-    model = CameraModel(presets.sc2_arm())
+    model = CameraModel(cameras.sc2_arm())
     for d in (0.35, 0.5, 0.8):
         g = model.cfg.r_G_T
         poses = testing.poses_for(model, g + np.array([-d, 0.03, 0.08]), g + np.array([0, 0, 0.08]))
@@ -80,7 +81,7 @@ def test_sc2_arm_camera_sees_grapple_markers():
 @pytest.mark.parametrize("range_m", [3.0, 5.1, 7.0])
 def test_sc1_retro_grid_accuracy_without_prior(range_m):
     """Acquisition from scratch (no prior) identifies the ten reflectors."""
-    model = CameraModel(presets.sc1_body())
+    model = CameraModel(cameras.sc1_body())
     face_x = -0.5 * model.cfg.geometry.bus_size_m[0]
     rng = np.random.default_rng(7)
     for k in range(5):
@@ -98,7 +99,7 @@ def test_sc1_circles_with_prior_and_never_wrong_without():
     """Three circles: P3P seeds refined on the ellipse edges; with a (3 deg,
     1 cm off) prediction and without one, every frame gives a fix within the
     bench's 95th percentiles (~2 mm, ~1 deg at 0.6 m)."""
-    model = CameraModel(presets.sc1_arm())
+    model = CameraModel(cameras.sc1_arm())
     g = model.cfg.r_G_T
     plate_T = model.marker_set.points_T().mean(axis=0)
     rng = np.random.default_rng(3)
@@ -146,7 +147,7 @@ def test_back_facing_markers_are_not_detected(sc2_body):
 
 
 def test_sc1_reflectors_turned_away_give_invalid():
-    model = CameraModel(presets.sc1_body())
+    model = CameraModel(cameras.sc1_body())
     poses = testing.poses_for(model, np.array([5.0, 0.2, 0.1]), np.zeros(3))  # looking at +x_T
     m = _measure(model, poses)
     assert not m.valid
@@ -156,7 +157,7 @@ def test_sc1_reflectors_turned_away_give_invalid():
 def test_occluded_target_gives_no_pose_and_partial_occlusion_no_wrong_pose(preset):
     """An occluder (the arm, say) in front of the features: covering all of
     them gives valid = false; covering a part gives a right pose or none."""
-    model = CameraModel(presets.PRESETS[preset]())
+    model = CameraModel(cameras.PRESETS[preset]())
     face_x = -0.5 * model.cfg.geometry.bus_size_m[0]
     if preset == "sc1_arm":
         centre = model.marker_set.points_T().mean(axis=0)
@@ -198,7 +199,7 @@ def test_lens_distortion_is_undistorted_by_the_pipeline():
     the pose is as good as without distortion, near the edge of the view too."""
     from proxops.units.camera import render as rd
     cam = rd.PinholeCamera(dist_coeffs=np.array([-0.15, 0.02, 0.0, 0.0, 0.0]))
-    model = CameraModel(presets.sc2_body(camera=cam))
+    model = CameraModel(cameras.sc2_body(camera=cam))
     for look in ([-0.5, 0.0, 0.0], [-0.5, 0.45, 0.4]):  # centred, then target near the corner
         poses = testing.poses_for(model, np.array([-1.9, 0.15, 0.1]), np.array(look))
         m = _measure(model, poses)
@@ -212,7 +213,7 @@ def test_a_bad_prior_does_not_make_a_wrong_pose(preset):
     """A prediction 25 deg and 15 cm off (a diverged filter): the fix is
     still right (acquisition takes over, circle identity is by size) or
     refused -- never the prior's mistake."""
-    model = CameraModel(presets.PRESETS[preset]())
+    model = CameraModel(cameras.PRESETS[preset]())
     face_x = -0.5 * model.cfg.geometry.bus_size_m[0]
     if preset == "sc1_arm":
         centre = model.marker_set.points_T().mean(axis=0)
@@ -236,7 +237,7 @@ def test_a_bad_prior_does_not_make_a_wrong_pose(preset):
 def test_non_square_sensor():
     """A 1280 x 800 sensor (fov_x over the width): same geometry, still right."""
     from proxops.units.camera import render as rd
-    model = CameraModel(presets.sc2_body(camera=rd.PinholeCamera(width_px=1280, height_px=800)))
+    model = CameraModel(cameras.sc2_body(camera=rd.PinholeCamera(width_px=1280, height_px=800)))
     poses = testing.poses_for(model, np.array([-1.9, 0.2, -0.1]), np.array([-0.5, 0.0, 0.0]),
                               q_O_T=quat.from_axis_angle([0, 1, 0], 0.3))
     image, m = model.capture(0.0, poses)

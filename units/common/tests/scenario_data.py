@@ -17,11 +17,16 @@ from proxops.master.compose import composed_with_data
 
 SCENARIOS = Path(__file__).resolve().parents[3] / "scenarios"
 FILES = {"sc1": "sc1_geo.toml", "sc2": "sc2_leo.toml"}
+SC1, SC2 = "sc1", "sc2"
 
 
 @lru_cache(maxsize=None)
 def _composed(name: str) -> dict:
-    return composed_with_data(SCENARIOS / FILES[name])
+    """'sc1', 'sc2', or any scenario name the master finds (e.g. 'sc2-leo-ideal')."""
+    if name in FILES:
+        return composed_with_data(SCENARIOS / FILES[name])
+    from proxops.master.runner import find_scenario
+    return composed_with_data(find_scenario(name))
 
 
 def system(name: str) -> dict:
@@ -33,6 +38,19 @@ def instance_values(name: str, instance: str) -> dict:
     """{parameter: value} the scenario gives ``instance`` (parameters and tuning)."""
     inst = _composed(name)["instance"][instance]
     return {**inst.get("parameters", {}), **inst.get("tuning", {})}
+
+
+def instance_parameters(name: str, instance: str, names=None) -> dict:
+    """The parameters (FMU variable names, plain values) the scenario gives
+    ``instance``; only ``names`` if given, each of which it must set."""
+    from proxops.units.common.scenario_data import instance_parameters as of_instance
+    params = of_instance(_composed(name), instance)
+    if names is None:
+        return params
+    missing = sorted(set(names) - set(params))
+    if missing:
+        raise KeyError(f"{name}: instance {instance} does not set {', '.join(missing)}")
+    return {n: params[n] for n in names}
 
 
 def slave_parameters(slave_cls, name: str, instance: str, **changes) -> types.SimpleNamespace:

@@ -111,8 +111,11 @@ def test_stacked_model_adds_the_target_mass():
 
 @pytest.fixture(scope="module")
 def c_plant():
+    from proxops.units.common.tests.scenario_data import SC2 as SC2_SCENARIO, instance_parameters
     from proxops.units.plant.cmodel import DebugPlant, load_library
-    plant = DebugPlant(load_library(), slosh_enabled=False, gravity=False)  # rigid Table 4 bus
+    from proxops.units.plant.variables import SYSTEM_PARAMETERS
+    sc2 = instance_parameters(SC2_SCENARIO, "plant", SYSTEM_PARAMETERS)  # the SC2 scenario's plant
+    plant = DebugPlant(load_library(), **sc2, slosh_enabled=False, gravity=False)  # rigid Table 4 bus
     plant.initialize()
     return plant
 

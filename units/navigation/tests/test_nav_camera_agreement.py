@@ -9,7 +9,7 @@ from proxops.units.camera_ideal.model import IdealCameraConfig, IdealCameraModel
 from proxops.units.common import quaternion as quat
 from proxops.units.common.frames import R_H_O, q_O_H
 from proxops.units.navigation.ge_filter import GEConfig, GEFilter, GEState
-from proxops.units.navigation.model import default_parameters
+from proxops.units.navigation.tests.scenario_params import nav_parameters
 from proxops.units.navigation.tc_filter import TCConfig, TCFilter, TCState
 
 
@@ -24,7 +24,7 @@ def same_rotation(q_a, q_b):
 @pytest.mark.parametrize("seed", range(5))
 def test_body_camera_model_matches_the_camera_unit(seed):
     rng = np.random.default_rng(seed)
-    p = default_parameters()
+    p = nav_parameters()
     cam = IdealCameraModel(IdealCameraConfig(r_S_B=p.cs_r_S_B, q_B_S=p.cs_q_B_S,
                                              r_F_T=p.cs_r_F_T, q_T_F=p.cs_q_T_F))
     (r_C_O, q_O_C), (r_T_O, q_O_T) = random_pose(rng, 3.0), random_pose(rng, 0.5)
@@ -40,7 +40,7 @@ def test_body_camera_model_matches_the_camera_unit(seed):
 @pytest.mark.parametrize("seed", range(5))
 def test_arm_camera_model_matches_the_camera_unit(seed):
     rng = np.random.default_rng(100 + seed)
-    p = default_parameters()
+    p = nav_parameters()
     cam = IdealCameraModel(IdealCameraConfig(r_S_B=p.as_r_S_B, q_B_S=p.as_q_B_S,
                                              r_F_T=p.as_r_F_T, q_T_F=p.as_q_T_F))
     (r_E_O, q_O_E), (r_T_O, q_O_T) = random_pose(rng, 1.0), random_pose(rng, 0.5)
@@ -59,7 +59,7 @@ def test_arm_camera_model_matches_the_camera_unit(seed):
 def test_arm_camera_feature_offset_from_the_grasp_point():
     """A feature frame 3 cm beside G (marker next to the fixture) is handled."""
     rng = np.random.default_rng(7)
-    p = default_parameters()
+    p = nav_parameters()
     r_F_T = np.asarray(p.r_G_T) + [0.0, 0.03, 0.01]
     q_T_F = quat.mul(p.q_T_G, quat.from_axis_angle([0, 0, 1], 0.3))
     cam = IdealCameraModel(IdealCameraConfig(r_S_B=p.as_r_S_B, q_B_S=p.as_q_B_S, r_F_T=r_F_T, q_T_F=q_T_F))

@@ -19,7 +19,7 @@ def test_behaviour_check_catches_a_misplaced_target(tmp_path):
     """The same FMU with its body camera believed 5 cm off: the scene no longer
     adds up and the check must say so."""
     text = find_contract("navigation").path.read_text()
-    text += '\n[behaviour.parameters]\n"cs_r_S_B[2]" = 0.35\n'
+    text += '\n[behaviour.parameters]\n"cs_r_S_B[2]" = 0.05\n'
     path = tmp_path / "contract.toml"
     path.write_text(text)
     report = check_fmu(build.build_unit("navigation"), slot_contract=str(path))

@@ -8,7 +8,8 @@ from proxops.units.common.contract import find_contract
 from proxops.units.common.tests.fmu_helpers import Driven
 from proxops.units.common.tests.twin_checks import check_fmu_fits_slot
 from proxops.units.navigation import synthetic as syn
-from proxops.units.navigation.model import Navigation, default_parameters
+from proxops.units.navigation.model import SYSTEM_PARAMETERS, Navigation
+from proxops.units.navigation.tests.scenario_params import nav_parameters
 
 ERROR = 3  # fmi2Error
 DT = 0.1
@@ -31,7 +32,7 @@ def _set_inputs(d: Driven, u: dict):
 
 
 def test_fmu_reproduces_the_plain_model(fmu):
-    p = default_parameters()
+    p = nav_parameters()
     inputs, _ = syn.scene(p, syn.SceneConfig(as_from_s=1.0), 3.0, seed=9)
     nav = Navigation(p)
     expected = [nav.initial(0.0, inputs[0])]
@@ -41,6 +42,8 @@ def test_fmu_reproduces_the_plain_model(fmu):
     try:
         d.slave.setupExperiment(startTime=0.0)
         d.slave.enterInitializationMode()
+        for name in SYSTEM_PARAMETERS:  # the FMU gets the scenario's data too
+            d.set(name, np.atleast_1d(getattr(p, name)).astype(float).tolist())
         _set_inputs(d, inputs[0])
         d.slave.exitInitializationMode()
         got = [{o.name: d.get(o.name, o.size) for o in outputs}]

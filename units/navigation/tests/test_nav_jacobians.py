@@ -7,7 +7,8 @@ from proxops.units.common import quaternion as quat
 from proxops.units.common.frames import q_O_H
 from proxops.units.navigation.error_state import attitude_residual, taylor_transition
 from proxops.units.navigation.ge_filter import GEConfig, GEFilter, GEState, compose_fk_measurement, fk_jacobian
-from proxops.units.navigation.model import Navigation, default_parameters
+from proxops.units.navigation.model import Navigation
+from proxops.units.navigation.tests.scenario_params import nav_parameters
 from proxops.units.navigation.tc_filter import RATE_EULER, TCConfig, TCFilter, TCState
 
 EPS = 1e-6
@@ -41,7 +42,7 @@ def rng():
 
 @pytest.fixture
 def tc(rng):
-    p = default_parameters()
+    p = nav_parameters()
     cfg = TCConfig(mean_motion_rad_s=1.1e-3, rate_model=RATE_EULER, I_T=np.diag([30.0, 45.0, 35.0]),
                    r_S_C=p.cs_r_S_B, q_C_S=p.cs_q_B_S, r_F_T=p.cs_r_F_T, q_T_F=p.cs_q_T_F)
     x = TCState(rng.normal(0, 2, 3), rng.normal(0, 0.01, 3), quat.normalize(rng.normal(size=4)),
@@ -72,7 +73,7 @@ def test_tc_transition_matrix(tc, rng):
 
 
 def test_ge_camera_jacobian(rng):
-    p = default_parameters()
+    p = nav_parameters()
     ge = GEFilter(GEConfig(r_G_T=p.r_G_T, q_T_G=p.q_T_G, r_S_E=p.as_r_S_B, q_E_S=p.as_q_B_S,
                            r_F_T=np.asarray(p.r_G_T) + [0.0, 0.03, 0.02], q_T_F=p.q_T_G))
     x = GEState(rng.normal(0, 0.3, 3), rng.normal(0, 0.01, 3), quat.normalize(rng.normal(size=4)),
@@ -86,7 +87,7 @@ def test_ge_camera_jacobian(rng):
 
 
 def test_fk_pseudo_measurement_jacobian(rng):
-    p = default_parameters()
+    p = nav_parameters()
     cfg = GEConfig(r_G_T=p.r_G_T, q_T_G=p.q_T_G)
     arm = dict(r_E_C=rng.normal(0, 1, 3), q_C_E=quat.normalize(rng.normal(size=4)),
                v_EC_C=rng.normal(0, 0.05, 3), w_EC_E=rng.normal(0, 0.05, 3))
@@ -111,7 +112,7 @@ def test_fk_pseudo_measurement_jacobian(rng):
 
 def test_tc_state_reexpressed_in_C(rng):
     """The map of the T/C covariance to [r_T_C, v_TC_C, dtheta, w_TC_T] (model)."""
-    nav = Navigation(default_parameters())
+    nav = Navigation(nav_parameters())
     x = TCState(rng.normal(0, 2, 3), rng.normal(0, 0.01, 3), quat.normalize(rng.normal(size=4)),
                 np.array([0.1, 2.5, 0.2]) * DEG)
     q_O_C, w_CI_C = quat.normalize(rng.normal(size=4)), np.array([0.01, -0.002, 0.003])

@@ -5,7 +5,8 @@ import pytest
 
 from proxops.units.common import quaternion as quat
 from proxops.units.navigation import synthetic as syn
-from proxops.units.navigation.model import Navigation, default_parameters
+from proxops.units.navigation.model import Navigation
+from proxops.units.navigation.tests.scenario_params import nav_parameters
 
 DEG = np.pi / 180.0
 DT = 0.1
@@ -36,7 +37,7 @@ def errors(out, tr):
 
 @pytest.fixture(scope="module")
 def nominal():
-    p = default_parameters(fk_period_s=0.1)
+    p = nav_parameters(fk_period_s=0.1)
     inputs, truths = syn.scene(p, syn.SceneConfig(), 60.0, seed=1)
     nav, outs = run(p, inputs)
     return p, inputs, truths, nav, outs
@@ -79,7 +80,7 @@ def test_same_seed_same_numbers(nominal):
 
 
 def test_before_the_first_frame_gnss_places_the_chaser():
-    p = default_parameters()
+    p = nav_parameters()
     inputs, truths = syn.scene(p, syn.SceneConfig(cs_from_s=5.0, as_from_s=1e9), 8.0, seed=2)
     _, outs = run(p, inputs)
     k_first = next(k for k, u in enumerate(inputs) if u["cs_valid"])
@@ -95,9 +96,9 @@ def test_the_cw_model_takes_the_force_the_thrusters_can_deliver():
     """A command beyond what the thrusters give (an estimate far off asks for
     tens of N) drives the CW model with the deliverable force, scaled down with
     its direction kept; below the limit the command is used as it is."""
-    p = default_parameters(F_max_N=4.0)
+    p = nav_parameters(F_max_N=4.0)
     q = np.array([0.9, 0.1, -0.3, 0.2]) / np.linalg.norm([0.9, 0.1, -0.3, 0.2])
-    limited, free = Navigation(p), Navigation(default_parameters())
+    limited, free = Navigation(p), Navigation(nav_parameters())
     a_lim, _ = limited._accel({"F_cmd_C": np.array([40.0, -10.0, 5.0])}, q)
     a_ref, _ = free._accel({"F_cmd_C": np.array([4.0, -1.0, 0.5])}, q)
     np.testing.assert_allclose(a_lim, a_ref, rtol=1e-15, atol=1e-18)
@@ -105,11 +106,11 @@ def test_the_cw_model_takes_the_force_the_thrusters_can_deliver():
     a_free, _ = free._accel({"F_cmd_C": np.array([3.0, -1.0, 0.5])}, q)
     np.testing.assert_array_equal(a_small, a_free)
     with pytest.raises(ValueError, match="F_max_N"):
-        Navigation(default_parameters(F_max_N=-1.0))
+        Navigation(nav_parameters(F_max_N=-1.0))
 
 
 def test_body_camera_outage_coasts_and_recovers():
-    p = default_parameters()
+    p = nav_parameters()
     inputs, truths = syn.scene(p, syn.SceneConfig(cs_outage_s=(20.0, 32.0), as_from_s=1e9),
                                50.0, seed=3)
     _, outs = run(p, inputs)
@@ -128,9 +129,9 @@ def test_arm_camera_removes_the_body_camera_mounting_error():
     """The navigation believes the body camera 0.5 deg off its true mounting: the
     T/C estimate (and G from FK + T/C) is biased by ~2 cm; the arm camera sees G
     directly, so the grasp point relative to the end-effector comes back to mm."""
-    p_true = default_parameters()
+    p_true = nav_parameters()
     q_err = quat.from_axis_angle([0, 1, 0], 0.5 * DEG)
-    p_nav = default_parameters(cs_q_B_S=quat.mul(p_true.cs_q_B_S, q_err))
+    p_nav = nav_parameters(cs_q_B_S=quat.mul(p_true.cs_q_B_S, q_err))
     grasp_err = {}
     for as_from in (1e9, 10.0):
         inputs, truths = syn.scene(p_true, syn.SceneConfig(as_from_s=as_from), 30.0, seed=4)
@@ -158,7 +159,7 @@ def test_gnss_mode_keeps_the_relative_geometry(time_tag):
     """Chaser from GNSS (metres), target from chaser + T/C: the absolute error is
     GNSS-level, the relative geometry stays at camera level. Without a GNSS time
     tag the fix is dated from the receiver rate (a wrong date would be km)."""
-    p = default_parameters(chaser_position_source=1)
+    p = nav_parameters(chaser_position_source=1)
     inputs, truths = syn.scene(p, syn.SceneConfig(as_from_s=1e9, gnss_time_tag=time_tag),
                                25.0, seed=5)
     _, outs = run(p, inputs)
@@ -176,7 +177,7 @@ def test_post_capture_phase_lets_the_target_filter_follow_a_detumble():
     without it the Euler model is too stiff and the rate estimate lags."""
     rel = syn.RelativeTruthConfig(dt_fine_s=0.05, r_CT_H0=syn.R_H_O @ np.array([-2.5, 0.0, 0.0]),
                                   alpha_from=(20.0, np.array([0.0, -0.05, 0.0]) * DEG))
-    p = default_parameters()
+    p = nav_parameters()
     rate_err, att_err = {}, {}
     for phase_from in (None, 20.0):
         inputs, truths = syn.scene(p, syn.SceneConfig(relative=rel, phase_from_s=phase_from,
@@ -197,7 +198,7 @@ def test_post_capture_phase_lets_the_target_filter_follow_a_detumble():
     ("w_meas_C", [np.nan, 0.0, 0.0], ["w_meas_C", "finite"]),
 ])
 def test_bad_input_is_one_clear_error(port, value, words):
-    p = default_parameters()
+    p = nav_parameters()
     inputs, _ = syn.scene(p, syn.SceneConfig(), 1.0, seed=6)
     nav = Navigation(p)
     nav.initial(0.0, inputs[0])
@@ -210,26 +211,19 @@ def test_bad_input_is_one_clear_error(port, value, words):
 
 def test_bad_parameters_are_named():
     with pytest.raises(ValueError, match="chaser_position_source"):
-        Navigation(default_parameters(chaser_position_source=4))
+        Navigation(nav_parameters(chaser_position_source=4))
     with pytest.raises(ValueError, match="target_rate_model"):
-        Navigation(default_parameters(target_rate_model=2))
+        Navigation(nav_parameters(target_rate_model=2))
     with pytest.raises(ValueError, match="no_such"):
-        default_parameters(no_such=1.0)
+        nav_parameters(no_such=1.0)
 
 
-def test_scenario_presets_match_the_spacecraft_module():
-    from proxops.units.common.spacecraft import SC1
-    from proxops.units.navigation.model import scenario_parameters
-    sc1 = scenario_parameters("sc1")
-    nav = Navigation(default_parameters(**{k: np.asarray(v) if isinstance(v, list) else v
-                                           for k, v in sc1.items()}))
+def test_sc1_scenario_makes_a_geo_navigation_with_a_held_target():
+    from proxops.units.common.tests.scenario_data import SC1, instance_parameters
+    from proxops.units.navigation.model import default_parameters
+    nav = Navigation(default_parameters(**instance_parameters(SC1, "nav")))
     assert nav.orbit.period_s == pytest.approx(86164.0, rel=1e-3)  # GEO: one sidereal day
     assert nav.tc.cfg.rate_model == 0  # SC1 target held by its AOCS (Eq. 6)
-    assert np.allclose(nav.tc.cfg.I_T, SC1.target.inertia_T)
-    assert sc1["init_r_C_O"] == [-5.1, 0.0, 0.0]
-    assert scenario_parameters("sc2")["target_rate_model"] == 1
-    with pytest.raises(ValueError, match="sc3"):
-        scenario_parameters("sc3")
 
 
 def test_readme_documents_every_parameter():
@@ -248,7 +242,7 @@ def test_cameras_own_sigmas_weigh_each_fix():
     cfg = syn.SceneConfig(report_sigmas=True)
     sig = {}
     for scale in (1.0, 0.0):
-        p = default_parameters(camera_sigma_scale=scale)
+        p = nav_parameters(camera_sigma_scale=scale)
         inputs, truths = syn.scene(p, cfg, 20.0, seed=10)
         _, outs = run(p, inputs)
         o, tr = outs[-1], truths[-1]
@@ -283,7 +277,7 @@ def test_relative_state_follows_a_late_first_attitude_fix():
     turned with the first fix, so the chaser position stays camera-accurate."""
     rel = syn.RelativeTruthConfig(dt_fine_s=0.05, r_CT_H0=syn.R_H_O @ np.array([-2.5, 0.0, 0.0]),
                                   q_O_C=quat.from_axis_angle([0, 0, 1], 20 * DEG))
-    p = default_parameters()
+    p = nav_parameters()
     inputs, truths = syn.scene(p, syn.SceneConfig(relative=rel, as_from_s=1e9), 10.0, seed=11)
     for u in inputs[:30]:
         u["st_valid"] = False
@@ -298,7 +292,7 @@ def test_relative_state_follows_a_late_first_attitude_fix():
 def test_joint_estimates_pass_through_or_filtered(nominal, joint_filter, at_end):
     """Pass-through adds no lag: the sample as it is when it is of the step end
     (sensors stepped first), carried over the step when it is of its start."""
-    p = default_parameters(joint_filter=joint_filter, inputs_at_step_end=at_end)
+    p = nav_parameters(joint_filter=joint_filter, inputs_at_step_end=at_end)
     _, inputs, truths, _, _ = nominal
     nav = Navigation(p)
     nav.initial(0.0, inputs[0])
@@ -318,9 +312,8 @@ def test_joint_estimates_pass_through_or_filtered(nominal, joint_filter, at_end)
 def test_sc1_preset_tracks_a_target_held_nadir_pointing():
     """SC1: GEO, 5.1 m range, target held by its AOCS (w_TO_T = 0, Eq. 6 model)."""
     from proxops.units.common.frames import CircularOrbit
-    from proxops.units.navigation.model import scenario_parameters
-    sc1 = {k: np.asarray(v) if isinstance(v, list) else v for k, v in scenario_parameters("sc1").items()}
-    p = default_parameters(**sc1)
+    from proxops.units.common.tests.scenario_data import SC1
+    p = nav_parameters(SC1, target_rate_model=0)  # the SC1 scenario's constant-rate model
     orbit = CircularOrbit(p.orbit_radius_m, p.orbit_inclination_rad)
     rel = syn.RelativeTruthConfig(dt_fine_s=0.05, mean_motion_rad_s=orbit.mean_motion_rad_s,
                                   I_T=np.asarray(p.I_T).reshape(3, 3), sigma_alpha=0.0,

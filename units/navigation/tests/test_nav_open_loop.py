@@ -9,14 +9,30 @@ import pytest
 
 from proxops.master.runner import run_scenario
 from proxops.units.common import quaternion as quat
-from proxops.units.navigation.model import default_parameters
+from proxops.units.common.tests.scenario_data import SC2, instance_parameters
+from proxops.units.navigation.model import SYSTEM_PARAMETERS as NAV_SYSTEM
+from proxops.units.navigation.tests.scenario_params import nav_parameters
+from proxops.units.plant.variables import SYSTEM_PARAMETERS as PLANT_SYSTEM
 
 DEG = np.pi / 180.0
-P = default_parameters()
+P = nav_parameters()
 
 
 def _list(v):
     return "[" + ", ".join(repr(float(x)) for x in v) + "]"
+
+
+def _table(params: dict) -> str:
+    """The SC2 scenario's spacecraft data of an instance, as a TOML inline table."""
+    def value(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        return _list(v) if isinstance(v, list) else repr(v)
+    return "{ " + ", ".join(f"{k} = {value(v)}" for k, v in params.items()) + " }"
+
+
+PLANT = _table(instance_parameters(SC2, "plant", PLANT_SYSTEM))
+NAV = _table(instance_parameters(SC2, "nav", NAV_SYSTEM))
 
 
 SCENARIO = f"""
@@ -49,6 +65,7 @@ formats = ["csv"]
 unit = "plant"
 fmi_version = "2.0"
 step = 0.01
+parameters = {PLANT}
 
 [instance.imu]
 unit = "imu"
@@ -79,6 +96,7 @@ parameters = {{ r_S_B = {_list(P.as_r_S_B)}, q_B_S = {_list(P.as_q_B_S)}, r_F_T 
 [instance.nav]
 unit = "navigation"
 step = 0.02
+parameters = {NAV}
 """
 
 

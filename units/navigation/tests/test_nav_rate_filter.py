@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from proxops.units.navigation import synthetic as syn
-from proxops.units.navigation.model import Navigation, default_parameters
+from proxops.units.navigation.model import Navigation
+from proxops.units.navigation.tests.scenario_params import nav_parameters
 from proxops.units.navigation.rate_filter import RateFilter, steady_state
 
 N = (0.15 * np.pi / 180.0 / 60.0) ** 2  # STIM300 ARW^2, rad2/s
@@ -84,7 +85,7 @@ def test_navigation_outputs_the_filtered_rate(psd):
     """On the synthetic scene (gyro with ARW and bias, star tracker), the output
     rate error is the raw sample's without the filter and the closed form's with it."""
     dt = 0.1  # the synthetic scene's navigation step (its gyro sample time too)
-    p = default_parameters(rate_acc_psd=psd, gyro_sample_time_s=dt)
+    p = nav_parameters(rate_acc_psd=psd, gyro_sample_time_s=dt)
     inputs, truths = syn.scene(p, syn.SceneConfig(), 30.0, seed=2)
     nav = Navigation(p)
     outs = [nav.initial(0.0, inputs[0])]
@@ -104,7 +105,7 @@ def test_navigation_outputs_the_filtered_rate(psd):
 def _nis_run(scale):
     DEG = np.pi / 180.0
     cfg = syn.SceneConfig()
-    p = default_parameters(cs_sigma_r_S=np.array([0.002, 0.002, 0.005]) * scale,
+    p = nav_parameters(cs_sigma_r_S=np.array([0.002, 0.002, 0.005]) * scale,
                            cs_sigma_att=np.full(3, 0.2 * DEG * scale), camera_sigma_scale=0.0)
     inputs, _ = syn.scene(p, cfg, 40.0, seed=4)
     nav = Navigation(p)
@@ -136,7 +137,7 @@ def test_initial_estimation_errors_are_applied_and_pulled_in():
                      ("off", dict(tc_init_error_r_S=np.array([0.05, 0.0, 0.0]),
                                   tc_init_error_att_F=np.array([0.0, 3.0 * DEG, 0.0]),
                                   init_gyro_bias_C=np.array([0.01 * DEG, 0.0, 0.0])))):
-        p = default_parameters(**kw)
+        p = nav_parameters(**kw)
         inputs, truths = syn.scene(p, cfg, 30.0, seed=5)
         nav = Navigation(p)
         outs = [nav.initial(0.0, inputs[0])]

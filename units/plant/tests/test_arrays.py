@@ -8,17 +8,15 @@ import numpy as np
 import pytest
 from scipy.linalg import eigh
 
-from proxops.units.common import spacecraft as sc
-from proxops.units.plant import variables
-from proxops.units.plant.cmodel import DebugPlant
+from proxops.units.common.tests.scenario_data import SC1
+from proxops.units.plant.tests.scenario_plant import scenario_plant
 
 FREE = dict(gravity=False, gravity_gradient=False, slosh_enabled=False, w_TO_T0=[0.0, 0.0, 0.0])
 WINGS = dict(m_array=58.0, f_array=0.5, zeta_array=0.0)
 
 
 def _sc1(lib, **extra):
-    params = {**variables.preset_parameters(sc.SC1), **FREE, **extra}
-    plant = DebugPlant(lib, **params)
+    plant = scenario_plant(lib, SC1, **{**FREE, **extra})
     plant.initialize()
     return plant
 
@@ -73,6 +71,6 @@ def test_flexible_wings_ring_at_the_modes_of_the_free_chaser(lib):
 
 
 def test_too_heavy_wings_are_one_line(lib):
-    plant = DebugPlant(lib, **{**variables.preset_parameters(sc.SC1), "m_array": 1000.0})
+    plant = scenario_plant(lib, SC1, m_array=1000.0)
     with pytest.raises(RuntimeError, match=r"^m_C \(1900 kg\) must exceed the slosh masses and the two wings"):
         plant.initialize()

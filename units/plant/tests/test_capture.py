@@ -7,21 +7,20 @@ import pytest
 
 from proxops.units.common import arm_model as am
 from proxops.units.common import quaternion as quat
-from proxops.units.common import spacecraft as sc
-from proxops.units.plant.cmodel import DebugPlant, c_to_pin_v_perm, pin_to_c_q
+from proxops.units.plant.cmodel import c_to_pin_v_perm, pin_to_c_q
+from proxops.units.plant.tests.scenario_plant import chaser_body, plant_parameters, scenario_plant, target_body
 
 FREE = dict(gravity=False, gravity_gradient=False)
 
 
 def _grasp_ready(lib, w_TO_T0=(0.0, 0.035, 0.0), v_T_O0=(0.0, 0.0, 0.0), **extra):
     """A plant whose target is placed so that G coincides with E at t = 0."""
-    probe = DebugPlant(lib, **FREE, **extra)
+    probe = scenario_plant(lib, **FREE, **extra)
     probe.initialize()
     r_E_O, q_O_E = probe.get("r_E_O"), probe.get("q_O_E")
-    t = sc.SC2.target
-    q_O_T = quat.mul(q_O_E, quat.conj(t.q_T_G))
-    r_T_O = r_E_O - quat.rotate(q_O_T, t.r_G_T)
-    plant = DebugPlant(lib, **FREE, **extra, r_T_O0=r_T_O, q_O_T0=q_O_T, w_TO_T0=list(w_TO_T0),
+    q_O_T = quat.mul(q_O_E, quat.conj(probe.get("q_T_G")))
+    r_T_O = r_E_O - quat.rotate(q_O_T, probe.get("r_G_T"))
+    plant = scenario_plant(lib, **FREE, **extra, r_T_O0=r_T_O, q_O_T0=q_O_T, w_TO_T0=list(w_TO_T0),
                        v_T_O0=list(v_T_O0))
     plant.initialize()
     return plant
@@ -63,7 +62,7 @@ def test_capture_conserves_momentum_and_locks_the_target(lib):
 
 
 def test_capture_refused_when_too_far(lib):
-    plant = DebugPlant(lib, **FREE)  # default start: E is 0.3 m short of G
+    plant = scenario_plant(lib, **FREE)  # default start: E is 0.3 m short of G
     plant.initialize()
     plant.set("grip", True)
     plant.step(0.01)
@@ -90,7 +89,7 @@ def test_stacked_tree_matches_pinocchio_with_target_on_link_7(lib):
     q_O_E, q_O_T = plant.get("q_O_E"), plant.get("q_O_T")
     r_T_E = quat.rotate(quat.conj(q_O_E), plant.get("r_T_O") - plant.get("r_E_O"))
     q_E_T = quat.mul(quat.conj(q_O_E), q_O_T)
-    model = am.build_model(sc.SC2.chaser, sc.SC2.target, r_T_E, q_E_T)
+    model = am.build_model(chaser_body(plant_parameters()), target_body(), r_T_E, q_E_T)
     model.gravity.linear[:] = 0.0
     data = model.createData()
     rng = np.random.default_rng(11)

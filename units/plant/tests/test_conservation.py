@@ -4,7 +4,7 @@ work of the joint torques (slosh and panel modes active, undamped)."""
 import numpy as np
 import pytest
 
-from proxops.units.plant.cmodel import DebugPlant
+from proxops.units.plant.tests.scenario_plant import scenario_plant
 
 FREE_SPACE = dict(gravity=False, gravity_gradient=False, zeta_slosh=[0.0, 0.0], zeta_flex=0.0,
                   v_C_O0=[0.01, -0.004, 0.002], w_CO_C0=[0.002, -0.001, 0.003],
@@ -26,7 +26,7 @@ def _joint_torques(plant, t, q_start):
 
 
 def test_momentum_and_energy_over_100_s_of_arm_motion(lib):
-    plant = DebugPlant(lib, **FREE_SPACE)
+    plant = scenario_plant(lib, **FREE_SPACE)
     plant.initialize()
     p0, L0, E0 = plant.get("p_tot_I"), plant.get("L_tot_I"), plant.get("E_tot")
     q_start = plant.get("q")
@@ -47,7 +47,7 @@ def test_momentum_and_energy_over_100_s_of_arm_motion(lib):
 
 def test_damping_dissipates(lib):
     """Control: with slosh damping on, energy decays below the work done."""
-    plant = DebugPlant(lib, **{**FREE_SPACE, "zeta_slosh": [0.3, 0.3]})
+    plant = scenario_plant(lib, **{**FREE_SPACE, "zeta_slosh": [0.3, 0.3]})
     plant.initialize()
     E0, q_start = plant.get("E_tot"), plant.get("q")
     t = 0.0
@@ -60,7 +60,7 @@ def test_damping_dissipates(lib):
 
 def test_base_inputs_change_momentum_as_applied(lib):
     """A constant body-fixed force F_C for 1 s on a non-rotating chaser adds F*t."""
-    plant = DebugPlant(lib, gravity=False, gravity_gradient=False, w_TO_T0=[0.0, 0.0, 0.0],
+    plant = scenario_plant(lib, gravity=False, gravity_gradient=False, w_TO_T0=[0.0, 0.0, 0.0],
                        slosh_enabled=False)
     plant.initialize()
     p0 = plant.get("p_tot_I")

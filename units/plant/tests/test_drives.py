@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
-from proxops.units.plant.cmodel import DebugPlant
+from proxops.units.plant.tests.scenario_plant import scenario_plant
 
 FREE = dict(gravity=False, gravity_gradient=False, slosh_enabled=False, flex_enabled=False,
             w_TO_T0=[0.0, 0.0, 0.0])
@@ -41,7 +41,7 @@ def _zero_crossing_frequency(t: np.ndarray, y: np.ndarray) -> float:
 def _ring(lib, joint: int, tau_j: float, dt: float, n: int):
     """tau_gear of every joint after a torque step on one rotor, undamped gears
     (c_gear = 0), no friction, fine sub-steps; and the tree's H at rest."""
-    plant = DebugPlant(lib, **FREE, **NO_FRICTION, drive_model=1, c_gear=[0.0] * 7, h_int=2e-5)
+    plant = scenario_plant(lib, **FREE, **NO_FRICTION, drive_model=1, c_gear=[0.0] * 7, h_int=2e-5)
     plant.initialize()
     H = plant.crba(plant.state()[:plant.dims()[0]])[:13, :13]   # chaser + arm (the target is a separate tree)
     tau = np.zeros(7)
@@ -110,7 +110,7 @@ def test_reflected_inertia_slows_the_joint(lib, joint):
     tau_j, T = 0.01, 0.5      # small: the configuration (and H) hardly changes
     moved, accel = {}, {}
     for model in (0, 1):
-        plant = DebugPlant(lib, **FREE, **NO_FRICTION, drive_model=model, h_int=2e-4)
+        plant = scenario_plant(lib, **FREE, **NO_FRICTION, drive_model=model, h_int=2e-4)
         plant.initialize()
         H = plant.crba(plant.state()[:plant.dims()[0]])[:13, :13]
         armature = np.diag([0.0] * 6 + [J_R * model] * 7)
@@ -142,7 +142,7 @@ def test_friction_holds_the_joint_below_breakaway(lib, fraction, slides):
     tc, ts, vs, b, eps = 0.1, 0.15, 0.005, 0.18, 1e-3
     peak = _friction_peak(tc, ts, vs, b, eps)
     assert 0.85 * ts < peak < ts
-    plant = DebugPlant(lib, **FREE, drive_model=1, tau_coulomb=[tc] * 7, tau_breakaway=[ts] * 7,
+    plant = scenario_plant(lib, **FREE, drive_model=1, tau_coulomb=[tc] * 7, tau_breakaway=[ts] * 7,
                        v_stribeck=[vs] * 7, b_visc=[b] * 7, v_fric_eps=eps, h_int=2e-4)
     plant.initialize()
     joint = 6
@@ -161,7 +161,7 @@ def test_friction_holds_the_joint_below_breakaway(lib, fraction, slides):
 
 def test_ideal_joints_pass_the_torque_through(lib):
     """drive_model = 0: no drive states, the motor-side outputs mirror the link."""
-    plant = DebugPlant(lib, **FREE)
+    plant = scenario_plant(lib, **FREE)
     plant.initialize()
     plant.set("tau_q", [0.1, -0.2, 0.3, 0.0, 0.1, 0.0, -0.1])
     plant.step(0.05)
@@ -171,7 +171,7 @@ def test_ideal_joints_pass_the_torque_through(lib):
 
 
 def test_bad_drive_parameter_is_one_line(lib):
-    plant = DebugPlant(lib, drive_model=1, k_gear=[4700.0] * 6 + [-1.0])
+    plant = scenario_plant(lib, drive_model=1, k_gear=[4700.0] * 6 + [-1.0])
     with pytest.raises(RuntimeError, match=r"^parameter k_gear\[7\] must be > 0 \(got -1\)$"):
         plant.initialize()
 
@@ -180,9 +180,9 @@ def test_gears_too_stiff_for_the_sub_step_are_refused(lib):
     """The wrist gear mode (220 Hz at the catalogue stiffness) fits the 1 ms
     Bogacki-Shampine sub-step (w h = 1.38 < sqrt(3)); 4x stiffer it does not:
     one line naming the parameter and the sub-step it would need."""
-    DebugPlant(lib, drive_model=1).initialize()
-    stiff = DebugPlant(lib, drive_model=1, k_gear=[4 * 4700.0] * 7)
+    scenario_plant(lib, drive_model=1).initialize()
+    stiff = scenario_plant(lib, drive_model=1, k_gear=[4 * 4700.0] * 7)
     with pytest.raises(RuntimeError, match=r"^parameter k_gear\[7\] = 18800 N.m/rad: the gear mode of joint 7 "
                                            r"at \d+ Hz needs h_int <= 0.000\d+ s \(now 0.001 s\)$"):
         stiff.initialize()
-    DebugPlant(lib, drive_model=1, k_gear=[4 * 4700.0] * 7, h_int=4e-4).initialize()
+    scenario_plant(lib, drive_model=1, k_gear=[4 * 4700.0] * 7, h_int=4e-4).initialize()

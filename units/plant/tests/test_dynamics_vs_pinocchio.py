@@ -8,9 +8,9 @@ import pinocchio as pin
 import pytest
 
 from proxops.units.common import arm_model as am
-from proxops.units.common import spacecraft as sc
 
-from proxops.units.plant.cmodel import DebugPlant, c_to_pin_v_perm, pin_to_c_q
+from proxops.units.plant.cmodel import c_to_pin_v_perm, pin_to_c_q
+from proxops.units.plant.tests.scenario_plant import chaser_body, plant_parameters, scenario_plant, target_body
 
 N_CONFIGS = 100
 RTOL = 1e-9
@@ -23,9 +23,9 @@ def _rel(a, b):
 @pytest.fixture(scope="module")
 def setup(lib):
     # slosh off: the bus is then the rigid Table 4 body that arm_model builds
-    plant = DebugPlant(lib, slosh_enabled=False, gravity=False)
+    plant = scenario_plant(lib, slosh_enabled=False, gravity=False)
     plant.initialize()
-    model = am.build_model(sc.SC2.chaser)
+    model = am.build_model(chaser_body(plant_parameters()))
     model.gravity.linear[:] = 0.0
     return plant, model, model.createData()
 
@@ -79,7 +79,7 @@ def test_forward_dynamics_matches_pinocchio_aba(setup):
 
 def test_aba_consistent_with_crba_and_rnea_on_full_tree(lib):
     """Whole plant tree (slosh masses, flexible panels, free target): H a + b = tau."""
-    plant = DebugPlant(lib, gravity=False)
+    plant = scenario_plant(lib, gravity=False)
     plant.initialize()
     nq, nv, nb = plant.dims()
     assert nb == 1 + 7 + 1 + 1 + 2  # bus, links, slosh mass, target, two panels
@@ -99,25 +99,19 @@ def test_aba_consistent_with_crba_and_rnea_on_full_tree(lib):
 def test_perturbed_parameters_reach_the_model(lib):
     """Change every chaser/arm parameter (masses, lengths, radius, CoM offset, full
     inertia with products, mount pose) in both descriptions: still 1e-9."""
-    from dataclasses import replace
-
     from proxops.units.common import quaternion as quat
-    from proxops.units.plant import variables
 
     rng = np.random.default_rng(99)
-    base = sc.SC2.chaser
     A = rng.normal(size=(3, 3)) * 10.0
     inertia = np.diag([230.0, 180.0, 150.0]) + 0.5 * (A + A.T)
-    arm = replace(base.arm, li_m=0.25, l1_m=0.7, l2_m=0.9, lf_m=0.18, lo_m=0.2,
-                  link_masses_kg=tuple(rng.uniform(0.5, 8.0, 7)), link_radius_m=0.06,
-                  r_A0_C=np.array([0.65, 0.1, -0.2]),
-                  q_C_A0=quat.mul(sc.Q_Z_TO_X, quat.from_axis_angle([1, 1, 0], 0.3)))
-    chaser = replace(base, mass_kg=401.0, inertia_C=inertia, r_Ccom_C=np.array([0.03, -0.02, 0.05]),
-                     arm=arm)
-    params = variables.preset_parameters(sc.SC2.with_(chaser=chaser))
-    plant = DebugPlant(lib, **params, slosh_enabled=False, gravity=False)
+    params = {**plant_parameters(), "m_C": 401.0, "r_Ccom_C": [0.03, -0.02, 0.05],
+              "I_C_C": [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]],
+              "l_arm": [0.25, 0.7, 0.9, 0.18, 0.2], "m_link": rng.uniform(0.5, 8.0, 7).tolist(), "r_link": 0.06,
+              "r_A0_C": [0.65, 0.1, -0.2],
+              "q_C_A0": quat.mul(am.Q_Z_TO_X, quat.from_axis_angle([1, 1, 0], 0.3)).tolist()}
+    plant = scenario_plant(lib, **params, slosh_enabled=False, gravity=False)
     plant.initialize()
-    model = am.build_model(chaser)
+    model = am.build_model(chaser_body(params))
     model.gravity.linear[:] = 0.0
     data = model.createData()
     P = c_to_pin_v_perm(13)
@@ -135,20 +129,20 @@ def test_pose_outputs_match_the_shared_kinematics(lib):
     from proxops.units.common import quaternion as quat
 
     rng = np.random.default_rng(5)
-    s = sc.SC2
+    chaser, target = chaser_body(plant_parameters()), target_body()
     for _ in range(10):
         q0 = rng.uniform(-2.5, 2.5, 7)
         q_O_C0, q_O_T0 = quat.normalize(rng.normal(size=4)), quat.normalize(rng.normal(size=4))
-        plant = DebugPlant(lib, q0=q0, q_O_C0=q_O_C0, q_O_T0=q_O_T0, r_C_O0=rng.normal(size=3),
+        plant = scenario_plant(lib, q0=q0, q_O_C0=q_O_C0, q_O_T0=q_O_T0, r_C_O0=rng.normal(size=3),
                            r_T_O0=rng.normal(size=3) + [3, 0, 0], qd0=rng.normal(scale=0.2, size=7),
                            v_C_O0=rng.normal(scale=0.05, size=3), w_CO_C0=rng.normal(scale=0.02, size=3))
         plant.initialize()
         plant.step(0.05)
-        r_E, q_E = am.end_effector_O(s.chaser.arm, plant.get("r_C_O"), plant.get("q_O_C"), plant.get("q"))
+        r_E, q_E = am.end_effector_O(chaser.arm, plant.get("r_C_O"), plant.get("q_O_C"), plant.get("q"))
         np.testing.assert_allclose(plant.get("r_E_O"), r_E, atol=1e-12)
         assert quat.angle_between(plant.get("q_O_E"), q_E) < 1e-7
         # twist of E relative to O from pinocchio with world = O
-        model = am.build_model(s.chaser)
+        model = am.build_model(chaser)
         data = model.createData()
         x = am.pin_configuration(plant.get("r_C_O"), plant.get("q_O_C"), plant.get("q"))
         v = am.pin_velocity(plant.get("v_C_O"), plant.get("w_CO_C"), plant.get("qd"), plant.get("q_O_C"))
@@ -159,7 +153,7 @@ def test_pose_outputs_match_the_shared_kinematics(lib):
         tw_local = pin.getFrameVelocity(model, data, ee, pin.ReferenceFrame.LOCAL)
         np.testing.assert_allclose(plant.get("v_E_O"), tw_world.linear, atol=1e-10)
         np.testing.assert_allclose(plant.get("w_EO_E"), tw_local.angular, atol=1e-10)
-        r_G, q_G = am.grasp_point_O(s.target, plant.get("r_T_O"), plant.get("q_O_T"))
+        r_G, q_G = am.grasp_point_O(target, plant.get("r_T_O"), plant.get("q_O_T"))
         np.testing.assert_allclose(plant.get("r_G_O"), r_G, atol=1e-12)
         assert quat.angle_between(plant.get("q_O_G"), q_G) < 1e-7
 
@@ -172,7 +166,7 @@ def test_target_com_offset_reaches_the_target_body(lib):
 
     c = np.array([0.04, -0.03, 0.02])
     params = dict(slosh_enabled=False, gravity=False, flex_enabled=False)
-    offset, centred = DebugPlant(lib, **params, r_Tcom_T=c.tolist()), DebugPlant(lib, **params)
+    offset, centred = scenario_plant(lib, **params, r_Tcom_T=c.tolist()), scenario_plant(lib, **params)
     for plant in (offset, centred):
         plant.initialize()
     nq, nv, _ = offset.dims()
@@ -187,21 +181,22 @@ def test_target_com_offset_reaches_the_target_body(lib):
 
 
 def test_slosh_pendulum_matches_pinocchio_spherical_joint(lib):
-    """The chaser + arm + slosh pendulum (default SC2 tank: ball joint at
+    """The chaser + arm + slosh pendulum (the SC2 scenario's tank: ball joint at
     r_tank1_C, bob m at L d0 with 1e-4 m L^2 inertia) against pinocchio with a
     JointModelSpherical there; the pinocchio bus is Table 4's minus the bob at
     its rest point, as the plant's mass budget says. H, bias and ABA to 1e-9."""
     from proxops.units.plant import variables
 
-    plant = DebugPlant(lib, gravity=False)
+    plant = scenario_plant(lib, gravity=False)
     plant.initialize()
     R = {v.name: np.array(v.start) for v in variables.VARIABLES if v.causality == "parameter"}
+    R.update({k: np.atleast_1d(np.asarray(v, float)) for k, v in plant_parameters().items()})
     m_s, f_s = R["m_slosh"][0], R["f_slosh"][0]
     L = 9.80665 / (2 * np.pi * f_s) ** 2
     d0 = R["d_slosh0_C"][:3] / np.linalg.norm(R["d_slosh0_C"][:3])
     hinge = R["r_tank1_C"]
     rest = hinge + L * d0
-    chaser = sc.SC2.chaser
+    chaser = chaser_body(plant_parameters())
     total = am.rigid_bus_inertia(chaser)
     # bus = total minus the point mass at rest (parallel-axis bookkeeping about C)
     m_b = total.mass - m_s

@@ -6,8 +6,7 @@ import pytest
 
 from proxops.units.common import frames
 from proxops.units.common import quaternion as quat
-from proxops.units.common import spacecraft as sc
-from proxops.units.plant.cmodel import DebugPlant
+from proxops.units.plant.tests.scenario_plant import inertia_matrix, scenario_plant, target_inertia_T
 
 R_ORBIT = frames.R_EARTH + 1210e3
 N = np.sqrt(frames.MU_EARTH / R_ORBIT**3)
@@ -23,19 +22,19 @@ def test_gravity_gradient_torque_on_a_tilted_target(lib):
     gravity-gradient torque 3 n^2 (r x I r): the per-body torques plus the
     differential gravity on the panels' CoMs add up to it."""
     tilt = quat.from_axis_angle([1, 0, 0], np.radians(30))  # roll: mixes I_yy and I_zz
-    plant = DebugPlant(lib, **RIGID_TARGET, q_O_T0=tilt)
+    plant = scenario_plant(lib, **RIGID_TARGET, q_O_T0=tilt)
     plant.initialize()
     w0 = plant.get("w_TI_T")
     plant.step(1.0)
     dw = plant.get("w_TI_T") - w0
-    inertia = sc.SC2.target.inertia_T
+    inertia = target_inertia_T()  # bus and rigid panels about T
     nadir_T = quat.rotate(quat.conj(tilt), [0, 0, 1])  # unit vector to the Earth, in T
     tau = 3 * N**2 * np.cross(nadir_T, inertia @ nadir_T)
     expected = np.linalg.solve(inertia, tau - np.cross(w0, inertia @ w0))
     assert np.linalg.norm(tau) > 1e-5  # a real torque
     np.testing.assert_allclose(dw, expected, rtol=1e-2, atol=1e-3 * np.linalg.norm(expected))
     # the per-body switch removes the bodies' own terms, not the panels' lever arms
-    off = DebugPlant(lib, **RIGID_TARGET, q_O_T0=tilt, gravity_gradient=False)
+    off = scenario_plant(lib, **RIGID_TARGET, q_O_T0=tilt, gravity_gradient=False)
     off.initialize()
     off.step(1.0)
     assert 0.0 < np.linalg.norm(off.get("w_TI_T") - w0 - dw) < 0.5 * np.linalg.norm(dw)
@@ -45,7 +44,7 @@ def test_differential_j2_vanishes_at_the_reference_point_and_acts_at_distance(li
     base = dict(**RIGID_TARGET, slosh_enabled=False, r_C_O0=[0.0, 0.0, -20e3], h_int=0.1)
     out = {}
     for j2 in (True, False):
-        plant = DebugPlant(lib, **base, j2=j2)
+        plant = scenario_plant(lib, **base, j2=j2)
         plant.initialize()
         for _ in range(10):
             plant.step(10.0)
@@ -58,10 +57,10 @@ def test_differential_j2_vanishes_at_the_reference_point_and_acts_at_distance(li
 
 
 def test_solar_pressure_pushes_the_target_away_from_the_sun(lib):
-    probe = DebugPlant(lib, gravity=False)
+    probe = scenario_plant(lib, gravity=False)
     probe.initialize()
     sun_I = quat.rotate(_q_I_O(probe), [0, 0, -1])  # Sun toward -z_O: light pushes along +z_O = +z_T
-    plant = DebugPlant(lib, gravity=False, **RIGID_TARGET, srp=True, sun_ephemeris=False, sun_dir_I=sun_I, h_int=0.05)
+    plant = scenario_plant(lib, gravity=False, **RIGID_TARGET, srp=True, sun_ephemeris=False, sun_dir_I=sun_I, h_int=0.05)
     plant.initialize()
     plant.step(100.0)
     area = 1.0 + 2 * 1.0  # bus face + two panels face-on (z_T thin)
@@ -74,7 +73,7 @@ def test_solar_pressure_comes_from_the_ephemeris_sun(lib, epoch_jd):
     """By default SRP and the shadow use the ephemeris Sun (r_sun_I), the one
     the third-body gravity and the cameras use: the target (gravity off,
     rigid) is pushed along -r_sun_I, by the projected area that Sun sees."""
-    plant = DebugPlant(lib, gravity=False, **RIGID_TARGET, srp=True, epoch_jd=epoch_jd, h_int=0.05)
+    plant = scenario_plant(lib, gravity=False, **RIGID_TARGET, srp=True, epoch_jd=epoch_jd, h_int=0.05)
     plant.initialize()
     s_I = plant.get("r_sun_I") / np.linalg.norm(plant.get("r_sun_I"))
     s_T = quat.rotate(quat.conj(quat.mul(_q_I_O(plant), plant.get("q_O_T"))), s_I)
@@ -88,7 +87,7 @@ def test_solar_pressure_comes_from_the_ephemeris_sun(lib, epoch_jd):
 def test_drag_decelerates_along_track(lib):
     v = {}
     for drag in (True, False):
-        plant = DebugPlant(lib, **RIGID_TARGET, drag=drag, h_int=0.05)
+        plant = scenario_plant(lib, **RIGID_TARGET, drag=drag, h_int=0.05)
         plant.initialize()
         for _ in range(10):
             plant.step(10.0)
@@ -104,7 +103,7 @@ def test_drag_decelerates_along_track(lib):
 
 
 def test_imu_reads_free_fall_as_zero_and_thrust_as_acceleration(lib):
-    plant = DebugPlant(lib, slosh_enabled=False)
+    plant = scenario_plant(lib, slosh_enabled=False)
     plant.initialize()
     plant.step(0.5)
     # free fall: only the tidal term at the IMU's offset from the chaser CoM (~0.2 m)
@@ -112,14 +111,15 @@ def test_imu_reads_free_fall_as_zero_and_thrust_as_acceleration(lib):
     plant.set("F_C", [10.0, 0.0, 0.0])
     plant.step(0.01)
     f = plant.get("f_imu_C")
-    m_total = 372.0 + sum(sc.SC2.chaser.arm.link_masses_kg)
-    assert 10.0 / m_total * 0.95 < f[0] < 10.0 / 372.0 * 1.05
+    m_bus = plant.get("m_C")
+    m_total = m_bus + sum(plant.get("m_link"))
+    assert 10.0 / m_total * 0.95 < f[0] < 10.0 / m_bus * 1.05
     assert abs(f[1]) < 0.05 * f[0]
 
 
 def test_target_attitude_hold_keeps_it_within_a_degree(lib):
     """SC1-style: the target's own AOCS holds q_O_T0 against an initial rate."""
-    plant = DebugPlant(lib, target_hold=True, w_TO_T0=[0.002, -0.003, 0.001], h_int=0.01)
+    plant = scenario_plant(lib, target_hold=True, w_TO_T0=[0.002, -0.003, 0.001], h_int=0.01)
     plant.initialize()
     q_ref = plant.get("q_O_T")
     worst = 0.0
@@ -128,7 +128,7 @@ def test_target_attitude_hold_keeps_it_within_a_degree(lib):
         worst = max(worst, quat.angle_between(plant.get("q_O_T"), q_ref))
     assert worst < np.radians(1.0)
     assert quat.angle_between(plant.get("q_O_T"), q_ref) < np.radians(0.05)
-    free = DebugPlant(lib, target_hold=False, w_TO_T0=[0.002, -0.003, 0.001], h_int=0.01)
+    free = scenario_plant(lib, target_hold=False, w_TO_T0=[0.002, -0.003, 0.001], h_int=0.01)
     free.initialize()
     free.step(60.0)
     assert quat.angle_between(free.get("q_O_T"), q_ref) > np.radians(5.0)
@@ -138,7 +138,7 @@ def test_slosh_mode_rings_at_its_coupled_frequency(lib):
     """Spring-mass slosh model (slosh_model = 0). A 1 s thrust pulse along x_C sets the slosh mass swinging; the bus (and its
     IMU) then oscillates at the two-mass frequency f sqrt(1 + m_s / M_rest),
     decaying with the slosh damping ratio."""
-    plant = DebugPlant(lib, gravity=False, gravity_gradient=False, w_TO_T0=[0, 0, 0], h_int=0.005,
+    plant = scenario_plant(lib, gravity=False, gravity_gradient=False, w_TO_T0=[0, 0, 0], h_int=0.005,
                        q0=[0.0, -1.3246, 0.0, 2.6491, 0.0, -1.3246, 0.0],
                        slosh_model=0, m_slosh=[38.0, 0.0], f_slosh=[0.2, 0.2], r_tank1_C=[0.0, 0.0, 0.0])
     plant.initialize()
@@ -155,7 +155,8 @@ def test_slosh_mode_rings_at_its_coupled_frequency(lib):
     crossings = np.where(np.diff(np.sign(f)) != 0)[0]
     t_cross = crossings * dt  # half periods between sign changes
     measured = 0.5 / np.mean(np.diff(t_cross))
-    m_s, m_rest = 38.0, 372.0 - 38.0 + sum(sc.SC2.chaser.arm.link_masses_kg)
+    m_s = 38.0
+    m_rest = plant.get("m_C") - m_s + sum(plant.get("m_link"))
     expected = 0.2 * np.sqrt(1 + m_s / m_rest)
     assert measured == pytest.approx(expected, rel=0.03)
     # amplitude decay per period exp(-2 pi zeta_eff), zeta_eff = zeta sqrt(1 + m_s/M_rest)
@@ -171,7 +172,7 @@ def test_panel_mode_rings_at_its_free_free_frequency(lib):
     """Both panels released from the same 0.01 rad deflection (the symmetric mode):
     the target bus recoils along z_T at f sqrt(I_h / (I_h - 2 m_p^2 d^2 / M)), the
     cantilever 0.5 Hz raised by the bus's freedom to move, with zeta = 0.01."""
-    plant = DebugPlant(lib, gravity=False, gravity_gradient=False, w_TO_T0=[0, 0, 0], h_int=0.005,
+    plant = scenario_plant(lib, gravity=False, gravity_gradient=False, w_TO_T0=[0, 0, 0], h_int=0.005,
                        theta_flex0=[0.01, -0.01])  # both panel tips toward +z_T
     plant.initialize()
     dt, vz, rate = 0.02, [], []
@@ -182,7 +183,7 @@ def test_panel_mode_rings_at_its_free_free_frequency(lib):
     vz = np.array(vz)
     crossings = np.where(np.diff(np.sign(vz)) != 0)[0]
     measured = 0.5 / np.mean(np.diff(crossings * dt))
-    t = sc.SC2.target
+    t = _target(plant)
     m_p, d = t.panel_mass_kg, t.beam_length_m + 0.5 * t.panel_dims_m[1]
     i_hinge = m_p * (t.panel_dims_m[1] ** 2 + t.panel_dims_m[2] ** 2) / 12 + m_p * d * d
     expected = 0.5 * np.sqrt(i_hinge / (i_hinge - 2 * m_p**2 * d**2 / t.mass_kg))
@@ -192,13 +193,21 @@ def test_panel_mode_rings_at_its_free_free_frequency(lib):
     assert abs(theta[0]) < 0.0105 and theta[0] == pytest.approx(-theta[1], abs=1e-12)
 
 
+def _target(plant):
+    """The target's geometry and masses as the plant holds them (its parameters)."""
+    from types import SimpleNamespace
+    return SimpleNamespace(mass_kg=plant.get("m_T"), panel_mass_kg=plant.get("m_panel"),
+                           beam_length_m=plant.get("l_beam"), panel_dims_m=plant.get("panel_dim"),
+                           bus_dims_m=plant.get("bus_dim_T"), bus_inertia_T=inertia_matrix(plant.get("I_Tbus_T")))
+
+
 def test_no_solar_pressure_in_the_earth_shadow(lib):
-    probe = DebugPlant(lib, gravity=False)
+    probe = scenario_plant(lib, gravity=False)
     probe.initialize()
     q_I_O = _q_I_O(probe)
     # Sun along -z_O's opposite: the Earth (+z_O, nadir) lies between the Sun and us
     sun_behind_earth = quat.rotate(q_I_O, [0, 0, 1])
-    plant = DebugPlant(lib, gravity=False, **RIGID_TARGET, srp=True, sun_ephemeris=False, sun_dir_I=sun_behind_earth, h_int=0.05)
+    plant = scenario_plant(lib, gravity=False, **RIGID_TARGET, srp=True, sun_ephemeris=False, sun_dir_I=sun_behind_earth, h_int=0.05)
     plant.initialize()
     plant.step(100.0)
     assert np.all(plant.get("v_T_O") == 0.0)
@@ -210,12 +219,12 @@ def test_solar_pressure_torque_from_the_centre_of_pressure(lib):
     target bus CoM moved 0.1 m along x_T, light along +z_T gives the torque
     -c x F about the target CoM c (the panels' moments cancel): a spin-up about
     y_T of tau_y t / I_yy, with I_yy of bus and panels about c."""
-    probe = DebugPlant(lib, gravity=False)
+    probe = scenario_plant(lib, gravity=False)
     probe.initialize()
     sun_I = quat.rotate(_q_I_O(probe), [0, 0, -1])
-    t = sc.SC2.target
+    t = _target(probe)
     offset = 0.1
-    plant = DebugPlant(lib, gravity=False, **RIGID_TARGET, srp=True, sun_ephemeris=False, sun_dir_I=sun_I, h_int=0.05,
+    plant = scenario_plant(lib, gravity=False, **RIGID_TARGET, srp=True, sun_ephemeris=False, sun_dir_I=sun_I, h_int=0.05,
                        r_Tcom_T=[offset, 0.0, 0.0])
     plant.initialize()
     plant.step(100.0)

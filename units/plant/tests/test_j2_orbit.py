@@ -19,14 +19,12 @@ from scipy.integrate import solve_ivp
 from proxops.units.common import arm_model as am
 from proxops.units.common import frames
 from proxops.units.common import quaternion as quat
-from proxops.units.common import spacecraft as sc
-from proxops.units.plant.cmodel import DebugPlant
+from proxops.units.plant.tests.scenario_plant import chaser_body, plant_parameters, scenario_plant
 
 MU, R_E, J2 = 3.986004418e14, 6378137.0, 1.08262668e-3  # the plant's defaults
-ORBIT = frames.CircularOrbit(radius_m=R_E + sc.SC2.orbit.altitude_m,
-                             inclination_rad=sc.SC2.orbit.inclination_rad,
-                             raan_rad=sc.SC2.orbit.raan_rad,
-                             arg_latitude0_rad=sc.SC2.orbit.arg_latitude0_rad)
+SC2 = plant_parameters()   # the SC2 scenario's plant: orbit, start, chaser
+ORBIT = frames.CircularOrbit(radius_m=R_E + SC2["orbit_alt"], inclination_rad=SC2["orbit_inc"],
+                             raan_rad=SC2["orbit_raan"], arg_latitude0_rad=SC2["orbit_u0"])
 PERIOD = ORBIT.period_s
 CHUNKS = 40
 
@@ -85,7 +83,7 @@ def lvlh_rate_at_start(j2):
 
 class ChaserCoM:
     def __init__(self):
-        self.model = am.build_model(sc.SC2.chaser)
+        self.model = am.build_model(chaser_body(SC2))
         self.data = self.model.createData()
 
     def __call__(self, plant):
@@ -99,7 +97,7 @@ def fly(lib, j2, r_C_O0, v_C_O0=(0.0, 0.0, 0.0)):
     """One orbit of the plant and of the oracle. Returns per sample time: plant
     chaser CoM in O, oracle chaser CoM in O, plant target in O, plant and oracle
     chaser CoM in I."""
-    plant = DebugPlant(lib, j2=j2, slosh_enabled=False, flex_enabled=False, h_int=0.25,
+    plant = scenario_plant(lib, j2=j2, slosh_enabled=False, flex_enabled=False, h_int=0.25,
                        r_C_O0=list(r_C_O0), v_C_O0=list(v_C_O0), w_TO_T0=[0.0, 0.0, 0.0])
     plant.initialize()
     com = ChaserCoM()
@@ -127,13 +125,13 @@ def fly(lib, j2, r_C_O0, v_C_O0=(0.0, 0.0, 0.0)):
 
 def test_relative_motion_at_sc2_geometry_matches_two_j2_orbits(lib):
     """SC2 start (chaser 2.5 m behind the target, both at rest in O), one orbit."""
-    on = fly(lib, True, sc.SC2.r_C_O0)
+    on = fly(lib, True, SC2["r_C_O0"])
     err = np.max(np.linalg.norm(on["plant_O"] - on["oracle_O"], axis=1))
     assert err < 1e-3, err
     # the target starts at the reference point at rest: it is the reference point
     assert np.max(np.linalg.norm(on["target_O"], axis=1)) < 1e-3
     # the oracle does show J2 here (the old plant was 8.3 cm off over this orbit)
-    off = fly(lib, False, sc.SC2.r_C_O0)
+    off = fly(lib, False, SC2["r_C_O0"])
     effect = np.max(np.linalg.norm(on["oracle_O"] - off["oracle_O"], axis=1))
     assert effect > 10 * err, (effect, err)
 
@@ -153,7 +151,7 @@ def test_j2_effect_at_100_m_within_one_percent(lib, r_C_O0, v_C_O0):
 
 
 def test_absolute_position_within_a_metre_over_an_orbit(lib):
-    on = fly(lib, True, sc.SC2.r_C_O0)
+    on = fly(lib, True, SC2["r_C_O0"])
     err = np.max(np.linalg.norm(on["plant_I"] - on["oracle_I"], axis=1))
     assert err < 1.0, err
     # the common J2 acceleration is in: a Kepler circle is kilometres away by then
@@ -180,7 +178,7 @@ def _angle_deg(a, b):
 
 @pytest.mark.parametrize("jd", sorted(ASTROPY_SUN_MOON))
 def test_sun_and_moon_ephemeris_against_astropy(lib, jd):
-    plant = DebugPlant(lib, epoch_jd=jd)
+    plant = scenario_plant(lib, epoch_jd=jd)
     plant.initialize()
     sun, moon = (np.array(v) for v in ASTROPY_SUN_MOON[jd])
     # the low-precision series: Sun to 0.1 deg (its mean motion is that of a fixed
@@ -197,7 +195,7 @@ def test_third_body_on_the_absolute_and_relative_orbit(lib):
     plant's outputs, tested above, interpolated in time); the third bodies move
     it by tens of metres, and leave the 2.5 m formation alone (tidal 1e-13 m/s2)."""
     times = np.linspace(PERIOD / CHUNKS, PERIOD, CHUNKS)
-    probe = DebugPlant(lib, third_body=True, slosh_enabled=False, flex_enabled=False, h_int=0.25)
+    probe = scenario_plant(lib, third_body=True, slosh_enabled=False, flex_enabled=False, h_int=0.25)
     probe.initialize()
     eph_t, eph_sun, eph_moon = [0.0], [probe.get("r_sun_I")], [probe.get("r_moon_I")]
     for t in times:
@@ -209,7 +207,7 @@ def test_third_body_on_the_absolute_and_relative_orbit(lib):
         at = lambda tab: np.array([np.interp(t, eph_t, tab[:, i]) for i in range(3)])  # noqa: E731
         return [(MU_SUN, at(eph_sun)), (MU_MOON, at(eph_moon))]
 
-    plant = DebugPlant(lib, j2=True, third_body=True, slosh_enabled=False, flex_enabled=False, h_int=0.25,
+    plant = scenario_plant(lib, j2=True, third_body=True, slosh_enabled=False, flex_enabled=False, h_int=0.25,
                        w_TO_T0=[0.0, 0.0, 0.0])
     plant.initialize()
     com = ChaserCoM()

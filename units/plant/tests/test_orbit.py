@@ -9,8 +9,7 @@ import pytest
 from proxops.units.common import arm_model as am
 from proxops.units.common import frames
 from proxops.units.common import quaternion as quat
-from proxops.units.common import spacecraft as sc
-from proxops.units.plant.cmodel import DebugPlant
+from proxops.units.plant.tests.scenario_plant import chaser_body, plant_parameters, scenario_plant
 
 R_ORBIT = frames.R_EARTH + 1210e3
 N = np.sqrt(frames.MU_EARTH / R_ORBIT**3)
@@ -31,7 +30,7 @@ def cw_hill(x0, v0, t):
 
 class ChaserCoM:
     def __init__(self):
-        self.model = am.build_model(sc.SC2.chaser)
+        self.model = am.build_model(chaser_body(plant_parameters()))
         self.data = self.model.createData()
 
     def __call__(self, plant):
@@ -43,7 +42,7 @@ class ChaserCoM:
 
 def _drift(lib, r_C_O0, v_C_O0, duration):
     # h_int 0.1 s: free drift with no springs is smooth (slosh off, rigid panels)
-    plant = DebugPlant(lib, slosh_enabled=False, flex_enabled=False, h_int=0.1,
+    plant = scenario_plant(lib, slosh_enabled=False, flex_enabled=False, h_int=0.1,
                        r_C_O0=r_C_O0, v_C_O0=v_C_O0, w_TO_T0=[0.0, 0.0, 0.0])
     plant.initialize()
     com = ChaserCoM()
@@ -74,7 +73,7 @@ def test_large_separation_shows_nonlinear_terms(lib):
 
 def test_along_track_offset_is_a_cw_equilibrium(lib):
     """Default SC2 start: chaser 2.5 m behind the target at rest in O stays there (mm)."""
-    plant = DebugPlant(lib, slosh_enabled=False, flex_enabled=False, h_int=0.05,
+    plant = scenario_plant(lib, slosh_enabled=False, flex_enabled=False, h_int=0.05,
                        w_TO_T0=[0.0, 0.0, 0.0], gravity_gradient=False)
     plant.initialize()
     r0 = plant.get("r_T_O")
@@ -88,7 +87,7 @@ def test_inertial_outputs_agree_with_the_shared_frames_module(lib):
     """r_C_I, v_C_I, q_I_C are what units/common/frames.py makes of r_C_O, v_C_O, q_O_C."""
     orbit = frames.CircularOrbit(radius_m=R_ORBIT, inclination_rad=np.radians(88.0),
                                  raan_rad=0.3, arg_latitude0_rad=1.1)
-    plant = DebugPlant(lib, orbit_raan=0.3, orbit_u0=1.1, v_C_O0=[0.01, 0.02, -0.01],
+    plant = scenario_plant(lib, orbit_raan=0.3, orbit_u0=1.1, v_C_O0=[0.01, 0.02, -0.01],
                        w_CO_C0=[0.01, 0.0, 0.02], h_int=0.01)
     plant.initialize()
     for t in (0.0, 50.0, 100.0):

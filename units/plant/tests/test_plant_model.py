@@ -1,4 +1,5 @@
-"""Presets, contract, integrator order, wheels, error handling, state across capture."""
+"""Defaults and scenario plants, contract, integrator order, wheels, error handling,
+state across capture."""
 import re
 from pathlib import Path
 
@@ -8,21 +9,25 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 from proxops.units.common import quaternion as quat
-from proxops.units.common import spacecraft as sc
 from proxops.units.plant import variables
+from proxops.units.common.tests.scenario_data import SC1
 from proxops.units.plant.cmodel import DebugPlant
+from proxops.units.plant.tests.scenario_plant import scenario_plant
 
 UNIT_DIR = Path(variables.__file__).parent
 
 
-def test_sc2_preset_is_the_fmu_default():
-    defaults = {n: s for v in variables.VARIABLES if v.start for n, s in zip(v.scalar_names(), v.start)}
-    for name, value in variables.preset_parameters(sc.SC2).items():
-        assert float(value) == pytest.approx(float(defaults[name]), abs=1e-12), name
+def test_the_neutral_defaults_initialise_without_a_scenario(lib):
+    """No spacecraft compiled in: the defaults are a bus, a unit arm and a target
+    without panels or tanks (README), and they make a valid plant on their own."""
+    plant = DebugPlant(lib)
+    plant.initialize()
+    assert plant.dims()[2] == 1 + 7 + 1  # bus, seven links, target: no slosh, no panels
+    assert plant.get("n_tanks") == 0 and plant.get("m_panel") == 0.0
 
 
-def test_sc1_preset_runs_with_two_tanks_and_a_held_target(lib):
-    plant = DebugPlant(lib, **variables.preset_parameters(sc.SC1))
+def test_the_sc1_scenario_plant_runs_with_two_tanks_and_a_held_target(lib):
+    plant = scenario_plant(lib, SC1)
     plant.initialize()
     assert plant.dims()[2] == 1 + 7 + 2 + 1 + 2
     q_ref = plant.get("q_O_T")
@@ -40,7 +45,7 @@ def test_a_tumbling_target_with_a_com_offset_spins_about_its_com(lib):
     c_T = np.array([0.05, 0.0, 0.03])
 
     def trajectory(offset):
-        plant = DebugPlant(lib, r_Tcom_T=list(offset), slosh_enabled=False, flex_enabled=False)
+        plant = scenario_plant(lib, r_Tcom_T=list(offset), slosh_enabled=False, flex_enabled=False)
         plant.initialize()
         # the panels sit symmetrically about T: the whole target's CoM is the bus's, scaled
         m_bus = float(plant.get("m_T")) - 2.0 * float(plant.get("m_panel"))
@@ -77,7 +82,7 @@ def test_contract_carries_every_plant_port_of_signals_md():
 def _driven(lib, integrator, h_int, duration=1.0):
     # the spring-mass slosh keeps a 0.2 Hz mode ringing, so the truncation error
     # stays above round-off (a pendulum without thrust has no restoring force)
-    plant = DebugPlant(lib, integrator=integrator, h_int=h_int, gravity=False, slosh_model=0,
+    plant = scenario_plant(lib, integrator=integrator, h_int=h_int, gravity=False, slosh_model=0,
                        m_slosh=[38.0, 0.0], f_slosh=[0.2, 0.2], r_tank1_C=[0.0, 0.0, 0.0])
     plant.initialize()
     plant.set("tau_q", [0.2, -0.3, 0.1, 0.4, -0.1, 0.05, 0.02])
@@ -98,10 +103,10 @@ def test_wheel_momentum_is_carried_by_the_bus(lib):
     """A wheel spinning at constant momentum makes the bus precess; total angular
     momentum (bus + arm + target + wheel) stays constant."""
     common = dict(gravity=False, gravity_gradient=False, w_CO_C0=[0.01, 0.0, 0.0])
-    with_wheel = DebugPlant(lib, **common, h_int=5e-4)
+    with_wheel = scenario_plant(lib, **common, h_int=5e-4)
     with_wheel.set("h_rw_C", [0.0, 0.0, 3.0])
     with_wheel.initialize()
-    without = DebugPlant(lib, **common)
+    without = scenario_plant(lib, **common)
     without.initialize()
     L0 = with_wheel.get("L_tot_I")
     for _ in range(500):
@@ -115,14 +120,14 @@ def test_wheel_momentum_is_carried_by_the_bus(lib):
 
 @pytest.mark.parametrize("h", [0.0, -0.01, float("nan")])
 def test_bad_step_size_is_an_error(lib, h):
-    plant = DebugPlant(lib)
+    plant = scenario_plant(lib)
     plant.initialize()
     with pytest.raises(RuntimeError, match="step size must be > 0"):
         plant.step(h)
 
 
 def test_non_finite_input_is_an_error(lib):
-    plant = DebugPlant(lib)
+    plant = scenario_plant(lib)
     plant.initialize()
     plant.set("tau_q[3]", float("inf"))
     with pytest.raises(RuntimeError, match="not finite"):
@@ -130,10 +135,10 @@ def test_non_finite_input_is_an_error(lib):
 
 
 def test_fmu_state_rolls_back_across_a_capture(lib, fmus):
-    probe = DebugPlant(lib, gravity=False)
+    probe = DebugPlant(lib, gravity=False)   # the FMU's own defaults, as below
     probe.initialize()
-    q_O_T = quat.mul(probe.get("q_O_E"), quat.conj(sc.SC2.target.q_T_G))
-    r_T_O = probe.get("r_E_O") - quat.rotate(q_O_T, sc.SC2.target.r_G_T)
+    q_O_T = quat.mul(probe.get("q_O_E"), quat.conj(probe.get("q_T_G")))
+    r_T_O = probe.get("r_E_O") - quat.rotate(q_O_T, probe.get("r_G_T"))
     md = read_model_description(str(fmus[2]))
     vr = {v.name: v.valueReference for v in md.modelVariables}
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmus[2])),
@@ -186,8 +191,8 @@ def test_instances_are_reentrant_across_threads(lib):
 
     sequential, parallel = {}, {}
     for k, torque in enumerate((0.1, -0.2, 0.3)):
-        run(DebugPlant(lib), torque, sequential, k)
-    threads = [threading.Thread(target=run, args=(DebugPlant(lib), torque, parallel, k))
+        run(scenario_plant(lib), torque, sequential, k)
+    threads = [threading.Thread(target=run, args=(scenario_plant(lib), torque, parallel, k))
                for k, torque in enumerate((0.1, -0.2, 0.3))]
     for t in threads:
         t.start()

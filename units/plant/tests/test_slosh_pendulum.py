@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from proxops.units.plant import slosh
-from proxops.units.plant.cmodel import DebugPlant
+from proxops.units.plant.tests.scenario_plant import scenario_plant
 
 G0 = 9.80665
 M_BUS = 372.0
@@ -25,7 +25,7 @@ def cart_pendulum(lib, m_s, F, f_1g=1.0, tilt=0.05, zeta=0.0, duration=120.0, dt
     M_tot = M_BUS + sum(LIGHT_ARM)
     d0 = np.array([-np.cos(tilt), np.sin(tilt), 0.0])  # trailing the thrust, tilted by `tilt`
     hinge = -m_s * L * d0 / M_tot   # total CoM at C (r_Ccom_C = 0): the rigid bus's CoM is the hinge
-    plant = DebugPlant(lib, gravity=False, gravity_gradient=False, flex_enabled=False, w_TO_T0=[0, 0, 0],
+    plant = scenario_plant(lib, gravity=False, gravity_gradient=False, flex_enabled=False, w_TO_T0=[0, 0, 0],
                        m_link=LIGHT_ARM, n_tanks=1, m_slosh=[m_s, 0.0], f_slosh=[f_1g, f_1g],
                        zeta_slosh=[zeta, zeta], r_tank1_C=hinge, d_slosh0_C=list(d0) + [-1.0, 0.0, 0.0],
                        r_Cnom_C=hinge, h_int=0.005, r_T_O0=[50.0, 0.0, 0.0])

@@ -1,0 +1,32 @@
+"""The plant of a paper scenario for a test: the spacecraft data
+(variables.SYSTEM_PARAMETERS) as the scenario file gives the plant instance,
+every other parameter (environment switches, integrator) at its default."""
+from __future__ import annotations
+
+import numpy as np
+
+from proxops.units.common.tests.scenario_data import SC2, instance_parameters
+from proxops.units.common.arm_model import TargetBody, inertia_matrix  # noqa: F401  (tests take it from here)
+from proxops.units.plant.cmodel import DebugPlant, chaser_body  # noqa: F401
+from proxops.units.plant.variables import SYSTEM_PARAMETERS
+
+
+def plant_parameters(scenario: str = SC2) -> dict:
+    return instance_parameters(scenario, "plant", SYSTEM_PARAMETERS)
+
+
+def scenario_plant(lib, scenario: str = SC2, **overrides) -> DebugPlant:
+    return DebugPlant(lib, **{**plant_parameters(scenario), **overrides})
+
+
+def target_inertia_T(scenario: str = SC2) -> np.ndarray:
+    """The target's inertia about T with its panels at rest (3x3): the scenario's
+    system.target.I_T, as the navigation instance receives it."""
+    return np.asarray(instance_parameters(scenario, "nav", ["I_T"])["I_T"], float).reshape(3, 3)
+
+
+def target_body(scenario: str = SC2):
+    """The target as one rigid body (panels at rest) with its grasping frame."""
+    p = plant_parameters(scenario)
+    return TargetBody(float(p["m_T"]), target_inertia_T(scenario), np.asarray(p["r_G_T"], float),
+                      np.asarray(p["q_T_G"], float))
