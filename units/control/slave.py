@@ -35,6 +35,15 @@ _SPLIT_PARAMS = (
 _GAIN_FIELDS = ("kp_att", "kp_pos", "kp_joint", "kd_att", "kd_pos", "kd_joint")
 _GAIN_UNITS = {"kp": "1/s2", "kd": "1/s"}
 _GAIN_SIZES = {"att": 3, "pos": 3, "joint": 7}
+# Optional inputs of the control slot this law does not read, so the FMU does not
+# declare them: the target's rates and the grasp-point estimates (the post-capture
+# model needs only the target's pose) and the end-effector references (the law
+# works in joint space on q_d). The shared Estimates bundle wants a full set: these
+# placeholders fill it, and nothing in the law looks at them.
+_UNREAD_ESTIMATES = {"v_T_O_est": (0.0,) * 3, "w_TO_T_est": (0.0,) * 3, "r_G_O_est": (0.0,) * 3,
+                     "v_G_O_est": (0.0,) * 3, "q_O_G_est": (1.0, 0.0, 0.0, 0.0),
+                     "w_GO_G_est": (0.0,) * 3}
+_UNREAD_REFERENCES = ("r_E_O_ref", "v_E_O_ref", "q_O_E_ref", "w_EO_E_ref")
 
 
 def _parameters() -> list[Param]:
@@ -66,8 +75,13 @@ def config_from_parameters(p) -> ControllerConfig:
         split=SplitConfig(**{name: float(getattr(p, name)) for name, _u, _t in _SPLIT_PARAMS}))
 
 
+def _estimates(u) -> Estimates:
+    return Estimates.from_ports({**u, **_UNREAD_ESTIMATES})
+
+
 class ControlSlave(UnitSlave):
     slot = "control"
+    omit_ports = tuple(_UNREAD_ESTIMATES) + _UNREAD_REFERENCES
     parameters = _parameters()
     # FMU state: the split's flags and the post-capture model (pinocchio models
     # deep-copy and pickle)
@@ -89,7 +103,7 @@ class ControlSlave(UnitSlave):
         try:
             if not u["tc_valid"]:
                 raise InvalidEstimate("no target-relative estimate yet")
-            est = Estimates.from_ports(u)
+            est = _estimates(u)
             ref = Reference.from_ports(u)
         except InvalidEstimate:
             self.controller.reset()
@@ -106,5 +120,5 @@ class ControlSlave(UnitSlave):
             self._warned_dt = True
             for msg in self.controller.discrete_stability_warnings(dt):
                 self.warn(msg)
-        return self.controller.step(t, dt, Estimates.from_ports(u), Reference.from_ports(u),
+        return self.controller.step(t, dt, _estimates(u), Reference.from_ports(u),
                                     u["h_rw_C"]).as_ports()

@@ -49,8 +49,13 @@ def _estimates(sc=SC2, w_TO_T=(0.0, 0.0, 0.0)):
                 q_est=sc.q0_rad.tolist(), qd_est=[0.0] * 7)
 
 
+def _declared(unit, values: dict) -> dict:
+    """The inputs the FMU has: it leaves out the optional ones the law does not read."""
+    return {k: v for k, v in values.items() if k in unit.vr or f"{k}[1]" in unit.vr}
+
+
 def _set_refs(unit, refs: dict):
-    for name, value in refs.items():
+    for name, value in _declared(unit, refs).items():
         if name != "grip":
             unit.set(name, np.atleast_1d(value).tolist())
 
@@ -59,11 +64,25 @@ def test_fits_the_control_slot_and_validates(fmu):
     check_fmu_fits_slot(fmu, "control")
 
 
+def test_declares_only_the_optional_inputs_the_law_reads(fmu):
+    from fmpy import read_model_description
+    from proxops.units.common.contract import find_contract
+    names = {v.name.split("[")[0] for v in read_model_description(str(fmu)).modelVariables
+             if v.causality == "input"}
+    optional = {p.name for p in find_contract("control").inputs if p.optional}
+    # the post-capture model places the target from its pose estimate; the law
+    # feeds the bus and joint accelerations and rates forward; it switches at
+    # capture, waits for the target-relative fix and manages the wheels' momentum
+    assert optional & names == {"r_T_O_est", "q_O_T_est", "v_C_O_ref", "a_C_O_ref", "w_CO_C_ref",
+                                "dw_CO_C_ref", "qdd_ref", "phase", "tc_valid", "h_rw_C"}
+    assert {p.name for p in find_contract("control").inputs if p.required} <= names
+
+
 def test_on_the_rest_references_nothing_is_commanded(unit):
     inputs = _estimates()
     refs = Guidance(guidance_config("sc2", t_start_s=10.0)).initial(
         0.0, Estimates.from_ports(inputs)).as_ports()
-    unit.initialise(**inputs)
+    unit.initialise(**_declared(unit, inputs))
     _set_refs(unit, refs)
     for k in range(8):
         unit.step(0.1 * k, 0.1)
@@ -81,7 +100,7 @@ def test_fmu_commands_are_the_python_laws_for_the_guidance_references(fmu, prese
         est = Estimates.from_ports(inputs)
         gd = Guidance(guidance_config(preset))
         refs = gd.initial(0.0, est).as_ports()
-        unit.initialise(**inputs)
+        unit.initialise(**_declared(unit, inputs))
         _set_refs(unit, refs)
         ctl = Controller(controller_config(preset))
         ctl.initial(0.0, est, Reference.from_ports(refs))
@@ -103,7 +122,7 @@ def test_post_capture_phase_commands_no_force(unit):
     gd = Guidance(guidance_config("sc2"))
     refs = gd.initial(0.0, Estimates.from_ports(inputs)).as_ports()
     refs["r_C_O_ref"] = refs["r_C_O_ref"] + [0.01, 0.0, 0.0]   # the bus 1 cm off its reference
-    unit.initialise(**inputs)
+    unit.initialise(**_declared(unit, inputs))
     _set_refs(unit, dict(refs, phase=0))
     unit.step(0.0, 0.02)
     assert np.max(np.abs(unit.get("F_cmd_C", 3))) > 0.0   # phase A: the bus is held by force
@@ -117,7 +136,7 @@ def test_post_capture_phase_commands_no_force(unit):
                                         ("m_T_kg", 0.0), ("q_T_G", [2.0, 0.0, 0.0, 0.0])])
 def test_a_missing_or_bad_spacecraft_parameter_is_one_line_naming_it(unit, name, value):
     unit.set(name, value)
-    unit.initialise(**_estimates())
+    unit.initialise(**_declared(unit, _estimates()))
     errors = [msg for status, msg in unit.messages if status == 3]
     assert len(errors) == 1 and f"parameter {name}" in errors[0] and "Traceback" not in errors[0]
 
@@ -125,7 +144,7 @@ def test_a_missing_or_bad_spacecraft_parameter_is_one_line_naming_it(unit, name,
 def test_placeholder_start_values_run_and_warn_once_naming_them(fmu):
     bare = Driven(fmu)   # the start values: placeholders, no spacecraft
     try:
-        bare.initialise(**_estimates())
+        bare.initialise(**_declared(bare, _estimates()))
         assert not any(status >= 3 for status, _ in bare.messages)
         warnings = [msg for status, msg in bare.messages if status == 1]
         assert len(warnings) == 1 and "m_C_kg" in warnings[0] and "I_T" in warnings[0]
@@ -134,20 +153,20 @@ def test_placeholder_start_values_run_and_warn_once_naming_them(fmu):
 
 
 def test_scenario_values_leave_no_placeholder(unit):
-    unit.initialise(**_estimates())
+    unit.initialise(**_declared(unit, _estimates()))
     assert not any(status >= 1 for status, _ in unit.messages)
 
 
 def test_a_release_threshold_above_the_engage_threshold_is_reported_by_name(unit):
     unit.set("thr_torque_on_Nm", 0.01)
     unit.set("thr_torque_off_Nm", 0.02)
-    unit.initialise(**_estimates())
+    unit.initialise(**_declared(unit, _estimates()))
     assert any(status == 3 and "thr_torque_off_Nm" in msg for status, msg in unit.messages)
 
 
 def test_non_finite_estimate_is_an_error_naming_the_input(unit):
     inputs = _estimates()
-    unit.initialise(**inputs)
+    unit.initialise(**_declared(unit, inputs))
     _set_refs(unit, Guidance(guidance_config("sc2")).initial(
         0.0, Estimates.from_ports(inputs)).as_ports())
     unit.set("qd_est", [float("nan")] + [0.0] * 6)
@@ -158,7 +177,7 @@ def test_non_finite_estimate_is_an_error_naming_the_input(unit):
 
 def test_unknown_phase_is_an_error_naming_the_input(unit):
     inputs = _estimates()
-    unit.initialise(**inputs)
+    unit.initialise(**_declared(unit, inputs))
     _set_refs(unit, Guidance(guidance_config("sc2")).initial(
         0.0, Estimates.from_ports(inputs)).as_ports())
     unit.set("phase", 7)
@@ -171,15 +190,15 @@ def test_initialisation_before_the_references_exist_is_not_an_error(unit):
     """A master may exchange inputs in rounds: the guidance gives zero
     quaternions until it has estimates; the law commands nothing meanwhile."""
     inputs = _estimates()
-    unit.initialise(**inputs, **{k: v.tolist() if hasattr(v, "tolist") else v
-                                 for k, v in Guidance.idle().items() if k != "grip"})
+    unit.initialise(**_declared(unit, {**inputs, **{k: v.tolist() if hasattr(v, "tolist") else v
+                                                    for k, v in Guidance.idle().items() if k != "grip"}}))
     assert not any(status >= 3 for status, _ in unit.messages)
     assert unit.get("tau_q_cmd", 7) == [0.0] * 7 and unit.get("F_cmd_C", 3) == [0.0] * 3
 
 
 def test_a_reference_that_never_arrives_is_an_error_at_the_first_step(unit):
-    unit.initialise(**_estimates(), **{k: v.tolist() if hasattr(v, "tolist") else v
-                                       for k, v in Guidance.idle().items() if k != "grip"})
+    unit.initialise(**_declared(unit, {**_estimates(), **{k: v.tolist() if hasattr(v, "tolist") else v
+                                                          for k, v in Guidance.idle().items() if k != "grip"}}))
     with pytest.raises(FMICallException):
         unit.step(0.0, 0.02)
     assert any(status == 3 and "q_O_C_ref" in msg for status, msg in unit.messages)
@@ -193,7 +212,7 @@ def test_fmu_state_round_trip_keeps_the_split_state_and_the_stacked_model(unit):
     inputs = _estimates(w_TO_T=SC2.w_TO_T0.tolist())
     inputs["w_CO_C_est"] = [0.0, 0.01, -0.005]     # the bus turning: the law asks for torque
     refs = Guidance(guidance_config("sc2")).initial(0.0, Estimates.from_ports(inputs)).as_ports()
-    unit.initialise(**inputs)
+    unit.initialise(**_declared(unit, inputs))
     _set_refs(unit, dict(refs, phase=0))
     for k in range(5):
         unit.step(0.02 * k, 0.02)
@@ -221,7 +240,7 @@ def test_nothing_is_commanded_until_the_target_relative_fix(unit):
     inputs = _estimates()
     refs = Guidance(guidance_config("sc2")).initial(0.0, Estimates.from_ports(inputs)).as_ports()
     refs["r_C_O_ref"] = refs["r_C_O_ref"] + [0.5, 0.0, 0.0]   # the bus 0.5 m off its reference
-    unit.initialise(**inputs, tc_valid=False)
+    unit.initialise(**_declared(unit, inputs), tc_valid=False)
     _set_refs(unit, {k: v for k, v in Guidance.idle().items()})
     unit.step(0.0, 0.02)
     _set_refs(unit, refs)
