@@ -79,8 +79,10 @@ def test_guidance_and_control_contracts_mark_what_a_law_may_ignore():
                            "q_ref", "qd_ref", "F_cmd_C", "tau_q_cmd"}
     guidance = find_contract("guidance")
     outputs = {p.name for p in guidance.outputs}
-    # everything a law may read from the guidance, the guidance gives
-    assert {p.name for p in control.inputs if not p.name.endswith("_est")} <= outputs
+    # everything a law may read from the guidance, the guidance gives (the fix flag
+    # comes from the navigation, the wheel momentum from the wheels)
+    from_guidance = {p.name for p in control.inputs if not p.name.endswith("_est")} - {"tc_valid", "h_rw_C"}
+    assert from_guidance <= outputs
     assert {"grip", "phase"} <= outputs and all(p.required for p in guidance.outputs)
 
 
