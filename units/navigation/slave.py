@@ -10,7 +10,6 @@ class NavigationSlave(UnitSlave):
                         type="Integer" if type(p.default) is int else None)
                   for p in PARAMETERS]
     extra_outputs = [
-        Port("tc_valid", type="Boolean", description="T/C filter running (initialised from a body-camera frame)"),
         Port("ge_valid", type="Boolean", description="G/E filter running"),
         Port("att_valid", type="Boolean", description="chaser attitude fixed by the star tracker at least once"),
         Port("cs_n_rejected", type="Integer", description="body-camera frames rejected so far (gate, latency)"),
