@@ -41,13 +41,17 @@ def test_benchmark_and_nominal_share_the_judgement_and_the_wiring_of_plant_and_c
     assert a["instance"]["guidance"] == b["instance"]["guidance"]
     for inst in ("plant", "guidance", "control"):
         assert a["instance"][inst]["step"] == b["instance"][inst]["step"]
-    # the plants differ only by the error-budget switches of the benchmark (§6.2)
+    # the plants differ only by the error-budget switches of the benchmark (§6.2),
+    # the joint drives included: the benchmark's actuation is perfect, so its
+    # joints are ideal torque sources (drive_model 0)
     pa, pb = dict(a["instance"]["plant"]["parameters"]), dict(b["instance"]["plant"]["parameters"])
-    switches = {"slosh_enabled", "flex_enabled", "gravity_gradient", "j2", "third_body", "srp", "drag"}
+    switches = {"slosh_enabled", "flex_enabled", "gravity_gradient", "j2", "third_body", "srp", "drag",
+                "drive_model"}
     assert {k: v for k, v in pa.items() if k not in switches} == \
         {k: v for k, v in pb.items() if k not in switches}
     assert pa["slosh_enabled"] and not pb["slosh_enabled"]
     assert pa["gravity_gradient"] and not pb["gravity_gradient"]
+    assert pa["drive_model"] and not pb["drive_model"]
 
 
 @pytest.mark.parametrize("nominal,ideal", PAIRS)
