@@ -44,7 +44,9 @@ def summary(out: Path) -> dict:
 
 
 def one_line(stderr: str) -> str:
-    lines = [ln for ln in stderr.strip().splitlines() if ln.strip()]
+    """The run's one message: the first line that is not an "info:" note (the
+    master says which optional ports a unit leaves out before it starts)."""
+    lines = [ln for ln in stderr.strip().splitlines() if ln.strip() and not ln.startswith("info: ")]
     assert "Traceback" not in stderr, stderr
     assert len(lines) >= 1
     return lines[0]
