@@ -58,11 +58,12 @@ def test_the_partners_arm_model_is_the_sc2_arm():
 @pytest.mark.slow
 @pytest.mark.timeout(900)
 def test_foreign_guidance_passes_check_and_captures_in_sc2_leo_ideal(guidance_fmu, tmp_path):
-    """Measured: captures; EE 0.22 mm / 0.021 deg from the guidance's reference at
-    grasp (0.22 mm from the grasping point itself), phase B joint error 7.1e-4 rad.
-    The motor requirement fails: with Table 9's phase-B rate gains the law commands
-    42 N m at the switch, because this guidance stops its joint-rate references
-    there at once (ours blends them out over phase_b_blend_s)."""
+    """Measured: captures and passes all six requirements; EE 0.22 mm / 0.021 deg
+    from the guidance's reference at grasp (0.22 mm from the grasping point
+    itself), phase B joint error 8.9e-5 rad, joint torques 0.34 N m at most. Its
+    joint-rate references decay over 2 s at the switch to phase B (as ours do
+    over phase_b_blend_s): stopped at once, Table 9's phase-B rate gains made
+    the law command 42 N m there."""
     done = subprocess.run([*PROXOPS, "check", str(guidance_fmu), "--slot", "guidance",
                            "--map", str(foreign.GUIDANCE_MAP), "--scenario", "sc2-leo-ideal", "--json"],
                           capture_output=True, text=True)
@@ -84,10 +85,10 @@ def test_foreign_guidance_passes_check_and_captures_in_sc2_leo_ideal(guidance_fm
     assert summary["completed"] and summary["sim_time_s"] == pytest.approx(85.0)
     assert (out / "report.html").is_file()
     verdicts = {r["name"]: r["status"] for r in summary["requirements"]}
-    for name in ("EE position error at grasp < 1.5 cm", "EE attitude error at grasp < 0.5 deg",
-                 "target captured", "phase B joint error after 60 s < 1e-3 rad",
-                 "no contact before the grasp"):
-        assert verdicts[name] == "pass", (name, verdicts)
+    assert verdicts == {name: "pass" for name in (
+        "EE position error at grasp < 1.5 cm", "EE attitude error at grasp < 0.5 deg",
+        "target captured", "phase B joint error after 60 s < 1e-3 rad",
+        "no contact before the grasp", "commanded joint torques within the 10 N m motor limit")}, verdicts
     # the metrics compare the truth with this guidance's references; the grasp
     # itself is judged against the grasping point, whatever the guidance said
     assert summary["metrics"]["ee_to_grasp_point_at_grasp_m"] < 0.015

@@ -20,7 +20,10 @@ What it does, more simply than the project's guidance:
   its own joints (geometric Jacobian of its own arm model, the bus estimate as
   the base), joint accelerations by differencing its joint rates;
 * stage 0 before t_grasp, 1 during the capture, 2 after; the gripper closes at
-  t_grasp; after capture the joints are held where they were at the switch.
+  t_grasp; after capture the joints are brought to a hold: the joint-rate
+  references of the switch decay over ``HOLD_BLEND_S``,
+  qd(s) = qd_sw exp(-s/T), q(s) = q_sw + T qd_sw (1 - exp(-s/T)), so the law
+  is not asked to stop the captured stack in one step.
 
 The arm model is the partner's copy of the SC2 arm (the same numbers as this
 project's, written down here): SRS joints z-y-z-y-z-y-z, segment offsets along
@@ -41,6 +44,7 @@ STANDOFF_M = 0.1      # pre-grasp distance in front of the handle, along its app
 CLIK_GAIN = 4.0       # 1/s, pose error feedback of the inverse kinematics
 CLIK_DAMPING = 0.02   # damped least squares
 RATE_MAX = 0.5        # rad/s per joint reference
+HOLD_BLEND_S = 2.0    # s, decay time of the joint-rate references after the switch
 
 INPUTS = [  # (name, length, unit)
     ("bus_pos", 3, "m"), ("bus_vel", 3, "m/s"), ("bus_att", 4, "1"), ("bus_rate", 3, "deg/s"),
@@ -222,12 +226,15 @@ class foreign_guidance3(Fmi3Slave):
     def _advance(self, t, dt):
         stage = 0 if t < self.grasp_time else (1 if t < self.grasp_time + self.capture_time else 2)
         if stage == 2:
-            if not self._held:      # the switch: hold the bus and the joints from here on
+            if not self._held:      # the switch: hold the bus, bring the joints to a hold
                 self._held = True
                 self._bus = (np.array(self.bus_pos, float),
                              np.array(self.bus_att, float) / np.linalg.norm(self.bus_att))
-                self._qd = np.zeros(7)
-            self._qdd = np.zeros(7)
+                self._t_sw, self._q_sw, self._qd_sw = t, self._q.copy(), self._qd.copy()
+            decay = np.exp(-(t - self._t_sw) / HOLD_BLEND_S)
+            self._q = self._q_sw + HOLD_BLEND_S * self._qd_sw * (1.0 - decay)
+            self._qd = self._qd_sw * decay
+            self._qdd = -self._qd_sw * decay / HOLD_BLEND_S
             _, _, r_E, q_E = arm_frames(np.array(self.bus_pos, float), np.array(self.bus_att, float), self._q)
             self._ee = (r_E, q_E, np.zeros(3), np.zeros(3))
         elif t > self.go_time:
