@@ -43,14 +43,14 @@ def test_casadi_export_is_model_exchange_and_lacks_only_its_unit_definitions(tmp
     assert not [f for f in repaired.findings if f.rule == "MD-UNIT-UNDEFINED"]
 
 
-def _casadi_outputs(path: Path, inputs: dict, outputs: dict) -> dict:
-    """Scalar variables name[1]..name[n]; the outputs after initialisation."""
+def _casadi_outputs(path: Path, inputs: dict, outputs: dict, time_s: float = 0.0) -> dict:
+    """Scalar variables name[1]..name[n]; the outputs after initialisation at ``time_s``."""
     md = read_model_description(str(path))
     vr = {v.name: v.valueReference for v in md.modelVariables}
     fmu = FMU3Model(guid=md.guid, unzipDirectory=extract(str(path)),
                     modelIdentifier=md.modelExchange.modelIdentifier, instanceName="c")
     fmu.instantiate()
-    fmu.enterInitializationMode()
+    fmu.enterInitializationMode(startTime=time_s)
     for name, values in inputs.items():
         fmu.setFloat64([vr[f"{name}[{k + 1}]"] for k in range(len(values))], values)
     fmu.exitInitializationMode()
@@ -67,7 +67,10 @@ def test_casadi_law_commands_what_the_pythonfmu3_law_commands(casadi_fmu, tmp_pa
     ports = {p.name: p for p in find_contract("control").ports if p.name in to_ctl3}
     rng = np.random.default_rng(7)
     mismatches = []
-    for trial in range(5):
+    for trial in range(8):
+        # both phases: the laws switch to the stack's model at T_HOLD_S = 20.5 s
+        # (the pythonfmu3 law's commands after one step from 0 to time_s)
+        time_s = 0.0 if trial < 4 else 21.0
         contract_inputs = {}
         for name, port in ports.items():
             if port.causality != "input":
@@ -76,11 +79,11 @@ def test_casadi_law_commands_what_the_pythonfmu3_law_commands(casadi_fmu, tmp_pa
             contract_inputs[name] = (v / np.linalg.norm(v) if port.size == 4 else v).tolist()
         outputs = {n: p.size for n, p in ports.items() if p.causality == "output"}
         done = foreign.pythonfmu3_outputs(ctl3, {to_ctl3[n]: v for n, v in contract_inputs.items()},
-                                          {to_ctl3[n]: k for n, k in outputs.items()})
+                                          {to_ctl3[n]: k for n, k in outputs.items()}, step_s=time_s)
         assert done.returncode == 0, done.stderr
         by_ctl3 = json.loads(done.stdout)
         by_casadi = _casadi_outputs(casadi_fmu, {to_casadi[n]: v for n, v in contract_inputs.items()},
-                                    {to_casadi[n]: k for n, k in outputs.items()})
+                                    {to_casadi[n]: k for n, k in outputs.items()}, time_s=time_s)
         for name in outputs:
             a, b = np.array(by_ctl3[to_ctl3[name]]), np.array(by_casadi[to_casadi[name]])
             if not np.allclose(a, b, rtol=1e-12, atol=1e-12):

@@ -75,9 +75,10 @@ def test_the_worked_example_runs_as_written(tmp_path):
     assert summary["completed"] and summary["sim_time_s"] == pytest.approx(85.0)
     assert (out / "report.html").is_file()
     verdicts = {r["name"]: r["status"] for r in summary["requirements"]}
-    for name in ("EE position error at grasp < 1.5 cm", "EE attitude error at grasp < 0.5 deg",
-                 "target captured", "commanded joint torques within the 10 N m motor limit"):
-        assert verdicts[name] == "pass", (name, verdicts)
+    assert verdicts == {name: "pass" for name in (
+        "EE position error at grasp < 1.5 cm", "EE attitude error at grasp < 0.5 deg",
+        "target captured", "phase B joint error after 60 s < 1e-3 rad",
+        "no contact before the grasp", "commanded joint torques within the 10 N m motor limit")}, verdicts
     # what the page says of the run
     page = DOC.read_text()
     m = summary["metrics"]

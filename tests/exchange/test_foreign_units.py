@@ -77,11 +77,12 @@ def test_foreign_controller_passes_check_in_the_scenario(ctl_fmu):
 
 
 def test_foreign_law_captures_the_target_in_sc2_leo_ideal(ctl_fmu, tmp_path):
-    """The partner's law (PD base, diagonal computed-torque joints) behind our guidance,
-    the whole scenario: it captures. Measured: EE position error at grasp 3.4e-5 m,
-    attitude 0.0027 deg, joint torques at the 10 N m clip; phase B joint error
-    6.4e-3 rad (the requirement is 1e-3: a diagonal model under-drives the arm
-    once the 200 kg target hangs on it)."""
+    """The partner's law (PD base, diagonal computed-torque joints before the capture,
+    the stack's constant joint-space inertia after it) behind our guidance, the
+    whole scenario: it captures and passes every requirement it can be judged
+    on. Measured: EE position error at grasp 3.4e-5 m, attitude 0.0027 deg,
+    phase B joint error 5.9e-5 rad (limit 1e-3), joint torques 10 N m at most
+    (at the clip for a moment in phase A; 0.45 N m in phase B)."""
     # the scenario plus one requirement on a port this law does not give
     scenario = tmp_path / "sc2_leo_ideal_plus.toml"
     # extends the real scenario (a copy of its text would lose its relative `extends`)
@@ -110,8 +111,10 @@ def test_foreign_law_captures_the_target_in_sc2_leo_ideal(ctl_fmu, tmp_path):
     assert summary["not_available"]["[[metrics]] base_torque_cmd_max_Nm"] == \
         ["not available (instance control has no M_cmd_C)"]
     for name in ("EE position error at grasp < 1.5 cm", "EE attitude error at grasp < 0.5 deg",
-                 "target captured", "commanded joint torques within the 10 N m motor limit"):
+                 "target captured", "phase B joint error after 60 s < 1e-3 rad",
+                 "no contact before the grasp", "commanded joint torques within the 10 N m motor limit"):
         assert verdicts[name]["status"] == "pass", verdicts[name]
+    assert len(verdicts) == 7     # the scenario's six and the one not evaluated
 
     # recorded under the slot's names, in the slot's units; its own names in the metadata
     signals = load_signals(out / "run.mcap")

@@ -6,7 +6,11 @@ proxops code: ``python casadi_ctl.py OUT_DIR`` writes ``OUT_DIR/casadi_ctl.fmu``
 
 The law is foreign_ctl3.py's, under other names (PD base hold on the guidance
 references, diagonal computed-torque joints around the guidance joint
-trajectory, clipped to the drives' 10 N m): the same equations from two tools,
+trajectory before the capture, computed torque with the stack's constant
+joint-space inertia and Table 9's phase-B gains of joint 1 after it, switched
+by time at ``T_HOLD_S``; clipped to the drives' 10 N m; the FMU's independent
+variable ``time`` is the law's only input beyond the ports): the same
+equations from two tools,
 so the tests compare their commands. Like that law it reads neither the phase
 nor the target, grasp-point and end-effector ports, which the control slot marks
 optional; CasADi 3.8.2's FMU could not take the phase anyway (its wrapper answers
@@ -44,6 +48,18 @@ BASE_WN = 1.0         # rad/s, position loop
 ATT_WN = 1.0          # rad/s, attitude loop
 JOINT_WN = 8.0        # rad/s, joint loops
 JOINT_TAU_MAX = 10.0  # N.m, the drives' limit
+T_HOLD_S = 20.5       # s, post-capture from here (t_grasp 20 s + 0.5 s capture)
+# the free-floating stack's joint-space inertia at the SC2 capture pose (kg m2)
+STACK_INERTIA_KGM2 = [
+    [49.0291, 0.000636333, 17.3986, 0.00123165, 46.7612, 0.000723633, 26.9911],
+    [0.000636333, 77.3562, 5.10938e-05, 66.0009, -0.000542167, 35.4831, -0.000511443],
+    [17.3986, 5.10938e-05, 64.3898, -0.000580782, 32.3539, -0.000532945, -9.89456],
+    [0.00123165, 66.0009, -0.000580782, 121.13, -0.000165281, 94.9468, -2.92297e-06],
+    [46.7612, -0.000542167, 32.3539, -0.000165281, 60.0469, -0.000160363, 38.1598],
+    [0.000723633, 35.4831, -0.000532945, 94.9468, -0.000160363, 87.5245, -1.64487e-05],
+    [26.9911, -0.000511443, -9.89456, -2.92297e-06, 38.1598, -1.64487e-05, 50.6254]]
+KP_JOINT_B = 0.46     # 1/s2, Table 9's phase-B joint 1 gains for every joint
+KD_JOINT_B = 12.69    # 1/s
 
 INPUTS = [  # (name, length, unit); start: the unit quaternion for length 4
     ("pos_est", 3, "m"), ("vel_est", 3, "m/s"), ("att_est", 4, "1"), ("rate_est", 3, "deg/s"),
@@ -84,8 +100,9 @@ def _conj_mul(q0, q):
     return ca.vertcat(w0 * w - ca.dot(v0, v), w0 * v + w * v0 + ca.cross(v0, v))
 
 
-def law(u: dict) -> dict:
-    """Symbolic commands from the inputs ``u`` (SI inside, the FMU's units at the edge)."""
+def law(u: dict, t) -> dict:
+    """Symbolic commands from the inputs ``u`` at time ``t`` (SI inside, the FMU's
+    units at the edge)."""
     e_r = u["pos_ref"] - u["pos_est"]
     e_v = u["vel_ref"] - u["vel_est"]
     accel_O = u["acc_ref"] + BASE_WN ** 2 * e_r + 2.0 * BASE_WN * e_v
@@ -97,7 +114,10 @@ def law(u: dict) -> dict:
     inertia = ca.DM(JOINT_INERTIA_KGM2)
     e_q = (u["joints_ref"] - u["joints_est"]) * DEG
     e_qd = (u["joint_rates_ref"] - u["joint_rates_est"]) * DEG
-    tau = inertia * (u["joint_accs_ref"] * DEG + JOINT_WN ** 2 * e_q + 2.0 * JOINT_WN * e_qd)
+    qdd_ref = u["joint_accs_ref"] * DEG
+    tau_A = inertia * (qdd_ref + JOINT_WN ** 2 * e_q + 2.0 * JOINT_WN * e_qd)
+    tau_B = ca.DM(STACK_INERTIA_KGM2) @ (qdd_ref + KP_JOINT_B * e_q + KD_JOINT_B * e_qd)
+    tau = ca.if_else(t >= T_HOLD_S, tau_B, tau_A)
     tau = ca.fmin(ca.fmax(tau, -JOINT_TAU_MAX), JOINT_TAU_MAX)
     return {"thrust": thrust_kN, "thrust_torque": ca.DM.zeros(3),
             "wheel_torque": wheel_torque, "joint_torque": tau}
@@ -105,8 +125,9 @@ def law(u: dict) -> dict:
 
 def model() -> ca.DaeBuilder:
     dae = ca.DaeBuilder("casadi_ctl")
+    t = dae.add("time", "independent")
     u = {name: _vector(dae, name, n, "input", unit) for name, n, unit in INPUTS}
-    commands = law(u)
+    commands = law(u, t)
     for name, n, unit in OUTPUTS:
         y = _vector(dae, name, n, "output", unit)
         for k in range(n):
