@@ -24,7 +24,7 @@ from pathlib import Path
 
 from lxml import etree
 
-from . import catalog, unitdefs
+from . import catalog, slotnames, unitdefs
 from .errors import ScenarioError
 from .fmu import FmuFile, kind_of
 from .scenario import Scenario, from_dict
@@ -45,6 +45,15 @@ _SSC_TYPE = {"real": "Real", "int": "Integer", "bool": "Boolean"}
 
 def _q(prefix, tag):
     return f"{{{NS[prefix]}}}{tag}"
+
+
+def _optional_port(sc, spec, var: str) -> bool:
+    """Whether ``var`` is an optional port of the instance's slot contract."""
+    contract = slotnames.contract_of(spec, sc.path)
+    if contract is None:
+        return False
+    port = slotnames.split_element(var)[0]
+    return any(p.name == port and p.optional for p in contract.ports)
 
 
 def _fmu_path(sc: Scenario, spec) -> Path:
@@ -129,6 +138,9 @@ def export_ssp(sc: Scenario, out_path) -> Path:
         s_spec, d_spec = sc.instances[con.src_instance], sc.instances[con.dst_instance]
         srcs = s_fmu.elements(s_spec.map.get(con.src_var, con.src_var)) or []
         dsts = d_fmu.elements(d_spec.map.get(con.dst_var, con.dst_var)) or []
+        if (not srcs and _optional_port(sc, s_spec, con.src_var)) or \
+                (not dsts and _optional_port(sc, d_spec, con.dst_var)):
+            continue  # dropped, as in a run: an optional port this instance's unit leaves out
         if not srcs or len(srcs) != len(dsts):
             raise ScenarioError(f"connection {con.text!r} does not expand (check it with proxops run)",
                                 file=sc.path)
