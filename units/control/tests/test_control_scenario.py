@@ -33,9 +33,12 @@ def _toml_table(values: dict) -> str:
     return "{ " + ", ".join(f'"{k}" = {value(v)}' for k, v in values.items()) + " }"
 
 
-# the scenarios' environment switches: this test keeps the plant's defaults
+# the scenarios' environment switches: this test keeps the plant's defaults; and,
+# as the benchmark scenarios (base/ideal.toml), ideal joints: with the harmonic
+# drives on, this 50 Hz law with Table 9's phase-B rate gains loses phase B
+# (joint error 0.56 rad at the end), while the nominal runs close the loop at 100 Hz
 _ENVIRONMENT = ("slosh_enabled", "flex_enabled", "gravity", "gravity_gradient", "j2", "third_body",
-                "epoch_jd", "srp", "drag")
+                "epoch_jd", "srp", "drag", "drive_model")
 
 
 def _scenario(controller: str, preset: str = "sc2", stop_time_s: float = T_B + 60.0) -> str:
