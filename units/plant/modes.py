@@ -46,12 +46,17 @@ def panel_modes(lib, params: dict, duration=20.0, dt=0.01) -> dict:
         plant = DebugPlant(lib, **{**params, **FREE, "slosh_enabled": False, "theta_flex0": theta,
                                    "h_int": 0.002})
         plant.initialize()
-        y = []
-        for _ in range(int(duration / dt)):
-            plant.step(dt)
-            y.append(plant.get("theta_flex")[0])
-        out[name] = _frequency(np.array(y), dt)
+        out[name] = _ringing_frequency(plant, "theta_flex", duration, dt)
     return out
+
+
+def _ringing_frequency(plant, variable: str, duration: float, dt: float) -> float:
+    """Frequency (Hz) of the first element of ``variable`` ringing freely for ``duration``."""
+    y = []
+    for _ in range(int(duration / dt)):
+        plant.step(dt)
+        y.append(plant.get(variable)[0])
+    return _frequency(np.array(y), dt)
 
 
 def array_modes(lib, params: dict, duration=40.0, dt=0.01) -> dict:
@@ -65,11 +70,7 @@ def array_modes(lib, params: dict, duration=40.0, dt=0.01) -> dict:
         plant.step(0.5)
         plant.set("F_C", [0.0, 0.0, 0.0])
         plant.set("tau_C", [0.0, 0.0, 0.0])
-        y = []
-        for _ in range(int(duration / dt)):
-            plant.step(dt)
-            y.append(plant.get("theta_array")[0])
-        out[name] = _frequency(np.array(y), dt)
+        out[name] = _ringing_frequency(plant, "theta_array", duration, dt)
     return out
 
 
