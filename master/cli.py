@@ -294,6 +294,11 @@ def cmd_eb(args):
     return campaign_report.error_budget(args.scenario, _campaign_options(args))
 
 
+def cmd_diff(args):
+    from .diff import main as diff_main
+    return diff_main(args)
+
+
 def cmd_bench(args):
     from .bench import main as bench_main
     return bench_main(args)
@@ -380,6 +385,11 @@ def build_parser():
     eb = sub.add_parser("eb", help="error budget: benchmark run, then one run per error source")
     _campaign_common(eb)
     eb.set_defaults(func=cmd_eb)
+
+    d = sub.add_parser("diff", help="compare two runs message for message (exit 1 on any difference)")
+    d.add_argument("a", help="run folder or .mcap file")
+    d.add_argument("b", help="run folder or .mcap file")
+    d.set_defaults(func=cmd_diff)
 
     be = sub.add_parser("bench", help="benchmarks: all, master, scenario NAME, campaign [NAME], or a unit's "
                                       "(entry point proxops.bench)")
