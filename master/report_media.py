@@ -1,6 +1,6 @@
 """Pictures of a run for report.html, drawn only from what run.mcap holds.
 
-* the images of every scene ``camera`` at key times (start, middle, the
+* the images of every scene ``pinhole`` view at key times (start, middle, the
   scenario's event), with the frames listed in its ``overlay`` projected into
   them through the recorded calibration: the imager's own estimates (frames
   attached to its frame) as axes, other frames (truth and other estimates) as
@@ -90,7 +90,7 @@ class Recording:
         return self.tf_times[-1] if self.tf_times else 0
 
 
-# -- camera frames -------------------------------------------------------------
+# -- imager frames -------------------------------------------------------------
 def _project(K, D, p_S):
     import cv2
 
@@ -110,7 +110,7 @@ def _rot(q):
 
 def _outline(img, rec, K, D, pose_in_cam, shapes_of, t_ns, scale):
     """Edges of the box entities of frame ``shapes_of`` (markers, bus), drawn at
-    ``pose_in_cam`` (r, q of that body as an estimate places it in the camera)."""
+    ``pose_in_cam`` (r, q of that body as an estimate places it in the imager)."""
     import cv2
 
     scene = rec.scene(t_ns)
@@ -176,12 +176,12 @@ def camera_frame(rec: Recording, topic, t_ns, overlay=(), overlay_delay_s=0.0, a
         except KeyError:
             notes.append(f"{name}: not on /tf")
             continue
-        if own:  # the camera's own estimate: its axes, as the pipeline placed them
+        if own:  # the imager's own estimate: its axes, as the pipeline placed them
             R = _rot(q)
             pts = [r] + [r + axis_m * R[:, j] for j in range(3)]
             uv = _project(K, D, pts)
             if uv is None:
-                notes.append(f"{name}: behind the camera")
+                notes.append(f"{name}: behind the imager")
                 continue
             o = tuple(int(round(c)) for c in uv[0])
             for j, axis_col in enumerate(((0, 0, 255), (0, 200, 0), (255, 80, 0))):
@@ -192,7 +192,7 @@ def camera_frame(rec: Recording, topic, t_ns, overlay=(), overlay_delay_s=0.0, a
         else:
             uv = _project(K, D, [r])
             if uv is None:
-                notes.append(f"{name}: behind the camera")
+                notes.append(f"{name}: behind the imager")
                 continue
             c = tuple(int(round(v)) for v in uv[0])
             cv2.circle(img, c, 10 * scale, col, 2 * scale, cv2.LINE_AA)
@@ -392,10 +392,10 @@ def build(sc, out_dir: Path, signals) -> str:
     look_at = tuple(spec.get("look_at", ["C", "T"]))
     times = key_times(rec, signals, spec)
     parts = ["<h2>Scene</h2>"]
-    cameras = [e for e in sc.extra.get("scene", []) if isinstance(e, dict) and "camera" in e]
+    cameras = [e for e in sc.extra.get("scene", []) if isinstance(e, dict) and "pinhole" in e]
     frame_of = {s["instance"]: s.get("frame_id", s["instance"]) for s in sc.extra.get("images", [])}
     for cam in cameras:
-        inst = cam["camera"]
+        inst = cam["pinhole"]
         topic = next((s.get("topic", f"/{s['instance']}/image") for s in sc.extra.get("images", [])
                       if s["instance"] == inst), f"/{inst}/image")
         overlay = cam.get("overlay", [])
@@ -414,13 +414,13 @@ def build(sc, out_dir: Path, signals) -> str:
                          f'({esc(frame_of.get(inst, inst))}), {esc(label)}: image at '
                          f'{t_img / 1e9:.2f} s{note}</figcaption></figure>')
         if cells:
-            legend = (f"Drawn over the images: {esc(', '.join(overlay))} (axes: the camera's own "
+            legend = (f"Drawn over the images: {esc(', '.join(overlay))} (axes: the imager's own "
                       f"estimate, red x, green y, blue z; circles: frames projected with the recorded "
                       f"calibration)." if overlay else "")
             if cam.get("outline"):
                 legend += (f" Yellow edges: the boxes of {esc(cam['outline'][1])} (markers, bus) where "
-                           f"{esc(cam['outline'][0])}, the camera's own fix, puts them.")
-            parts.append(f'<h3>Camera {esc(inst)}</h3><p>{legend}</p><div class="row">{"".join(cells)}</div>')
+                           f"{esc(cam['outline'][0])}, the imager's own fix, puts them.")
+            parts.append(f'<h3>Images of {esc(inst)}</h3><p>{legend}</p><div class="row">{"".join(cells)}</div>')
     label, t_event = times[-1]
     snap = _png(render_3d(rec, t_event, look_at, tuple(spec.get("view", [25.0, -60.0])),
                           title=f"configuration at {label}"))

@@ -17,9 +17,9 @@ parameters and outputs of instances). Each entry is one of:
 
 * a **fixed frame** (``frame`` + ``parent`` + ``translation`` / ``rotation``, no
   shape), e.g. a sensor mounting;
-* a **camera** (``camera = "<instance>"``: an ``[[images]]`` instance; its frame is
-  the images' ``frame_id``) with ``parent``, ``translation``, ``rotation`` and the
-  pinhole ``width``, ``height``, ``fov_x`` and ``distortion``: it gives the frame,
+* a **pinhole** view (``pinhole = "<instance>"``: an ``[[images]]`` instance; its
+  frame is the images' ``frame_id``) with ``parent``, ``translation``, ``rotation``
+  and the pinhole ``width``, ``height``, ``fov_x`` and ``distortion``: it gives the frame,
   a ``foxglove.CameraCalibration`` on ``/<instance>/calibration`` and a frustum
   drawn ``range`` metres deep;
 * a **chain** of revolute joints (``chain = "<name>"``): ``parent``,
@@ -35,7 +35,7 @@ parameters and outputs of instances). Each entry is one of:
 * a **trail** (``trail = "<output vector>"``, in ``frame``): a line through the
   values the output had on the record grid (e.g. a guidance path).
 
-A value that is a string names a parameter of an instance (``"camera_cs.fov_x"``:
+A value that is a string names a parameter of an instance (``"imager.fov_x"``:
 the scenario's value, else the FMU's start value) and is then a constant; for
 ``translation``/``rotation``/``angles``/``trail`` it may also be an expression over
 outputs (``"nav.r_G_O_est"``), evaluated while the run goes.
@@ -61,8 +61,8 @@ _COMMON = {"name", "color", "frame"}
 _KEYS = {
     "shape": _COMMON | {"position", "rotation", *SHAPES},
     "fixed": _COMMON | {"parent", "translation", "rotation", "inverse"},
-    "camera": _COMMON | {"camera", "parent", "translation", "rotation", "width", "height", "fov_x",
-                         "distortion", "range", "overlay", "overlay_delay", "outline"},
+    "pinhole": _COMMON | {"pinhole", "parent", "translation", "rotation", "width", "height", "fov_x",
+                          "distortion", "range", "overlay", "overlay_delay", "outline"},
     "chain": _COMMON | {"chain", "parent", "translation", "rotation", "axes", "offsets", "angles",
                         "radius"},
     "pose": _COMMON | {"pose", "parent", "translation", "rotation"},
@@ -74,7 +74,7 @@ IDENTITY = (1.0, 0.0, 0.0, 0.0)
 
 
 def _kind(entry: dict) -> str:
-    for k in ("report", "camera", "chain", "pose", "trail"):
+    for k in ("report", "pinhole", "chain", "pose", "trail"):
         if k in entry:
             return k
     if any(s in entry for s in SHAPES):
@@ -220,7 +220,7 @@ class Scene:
         self.frames = []       # (parent, child, translation source, rotation source, where)
         self.inverted = set()  # children whose transform is given parent-in-child
         self.chains = []
-        self.cameras = []      # (instance, frame, width, height, fov_x, distortion)
+        self.pinholes = []     # (instance, frame, width, height, fov_x, distortion)
         self.poses = []        # (topic, parent, frame, translation src, rotation src, where)
         self.trails = []       # dicts: name, frame, expr, rgba, thickness, every, points, last
         for i, entry in enumerate(self.entries):
@@ -231,10 +231,10 @@ class Scene:
         if not isinstance(e, dict):
             raise ScenarioError(f"[[scene]] entry {i + 1}: must be a table")
         kind = _kind(e)
-        name = e.get("name") or e.get("camera") or e.get("chain") or e.get("pose") or f"scene_{i + 1}"
+        name = e.get("name") or e.get("pinhole") or e.get("chain") or e.get("pose") or f"scene_{i + 1}"
         where = f"[[scene]] '{name}'"
         if kind == "unknown":
-            raise ScenarioError(f"{where}: says neither a shape ({', '.join(SHAPES)}) nor camera, "
+            raise ScenarioError(f"{where}: says neither a shape ({', '.join(SHAPES)}) nor pinhole, "
                                 "chain, pose, trail, nor a fixed frame (parent = ...)")
         bad = set(e) - _KEYS[kind]
         if bad:
@@ -270,15 +270,15 @@ class Scene:
                 # translation/rotation give the parent in the frame (e.g. a feature
                 # frame's place on its body): the frame is placed by their inverse
                 self.inverted.add(e["frame"])
-        elif kind == "camera":
-            inst = e["camera"]
+        elif kind == "pinhole":
+            inst = e["pinhole"]
             if inst not in self.image_frames:
-                raise ScenarioError(f"{where}: camera '{inst}' is not an [[images]] instance",
+                raise ScenarioError(f"{where}: pinhole '{inst}' is not an [[images]] instance",
                                     instance=inst)
             frame = self.image_frames[inst]
             for key in ("parent", "width", "height", "fov_x"):
                 if key not in e:
-                    raise ScenarioError(f"{where}: a camera needs {key} = ...", instance=inst)
+                    raise ScenarioError(f"{where}: a pinhole needs {key} = ...", instance=inst)
             self.frames.append((e["parent"], frame,
                                 v.source(e.get("translation", [0.0, 0.0, 0.0]), f"{where} translation", 3),
                                 v.source(e.get("rotation", list(IDENTITY)), f"{where} rotation", 4), where))
@@ -286,7 +286,7 @@ class Scene:
             h = int(v.constant(e["height"], f"{where} height", 1)[0])
             fov = float(v.constant(e["fov_x"], f"{where} fov_x", 1)[0])
             dist = v.constant(e.get("distortion", [0.0] * 5), f"{where} distortion", 5)
-            self.cameras.append((inst, frame, w, h, fov, dist))
+            self.pinholes.append((inst, frame, w, h, fov, dist))
             depth = float(e.get("range", 0.5))
             f, cx, cy = fg.pinhole_intrinsics(w, h, fov)
             corners = [np.array([(px - cx) / f * depth, (py - cy) / f * depth, depth])
@@ -355,7 +355,7 @@ class Scene:
 
     # -- while the run goes -------------------------------------------------
     def transforms(self, values):
-        """Fixed frames, camera (imager) mounts, chain joints and pose frames at this instant."""
+        """Fixed frames, pinhole (imager) mounts, chain joints and pose frames at this instant."""
         out = []
         for parent, child, tr, rot, where in self.frames:
             r, q = _evaluate(tr, values, 3, where), _normalised(_evaluate(rot, values, 4, where))
@@ -417,7 +417,7 @@ class Scene:
     def calibrations(self, t_ticks):
         return [(f"/{inst}/calibration",
                  fg.pinhole_calibration(t_ticks, frame, w, h, fov, dist))
-                for inst, frame, w, h, fov, dist in self.cameras]
+                for inst, frame, w, h, fov, dist in self.pinholes]
 
     def pose_messages(self, t_ticks, values):
         out = []

@@ -97,10 +97,12 @@ def test_a_static_resolver_finds_the_master_from_the_tree(on_path):
 
 
 def test_the_master_names_no_spacecraft():
-    # "camera" (the 3-D scene's pinhole view, Foxglove's CameraCalibration) and
-    # "target" (SSP connections, dispersion targets) are generic words there
+    # "target" stays out: there it is the standards' and Python's word (an SSP
+    # connection's target, a dispersion's target parameter, Thread(target=...));
+    # the 3-D scene's view is a "pinhole" (Foxglove's schema CameraCalibration is
+    # one word, not matched)
     import re
-    word = re.compile(r"\b(plant|chaser|sc1|sc2|sc1_geo|sc2_leo)\b", re.IGNORECASE)
+    word = re.compile(r"\b(plant|chaser|camera|sc1|sc2|sc1_geo|sc2_leo)\b", re.IGNORECASE)
     hits = [f"{p.relative_to(ROOT)}:{n}: {line.strip()}"
             for p in sorted((ROOT / "master").rglob("*.py")) if "tests" not in p.parts
             for n, line in enumerate(p.read_text().splitlines(), 1) if word.search(line)]

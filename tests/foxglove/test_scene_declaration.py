@@ -56,7 +56,7 @@ def test_sizes_can_come_from_the_system_data_by_reference(demo_fmus, scenario_fi
     ({"name": "b", "frame": "T", "sphere": -1.0}, r"'b': sphere sizes must be > 0 m"),
     ({"name": "b", "frame": "T", "box": [1, 1, 1], "color": "red"}, r"'b': color must be"),
     ({"name": "b", "frame": "T", "box": [1, 1, 1], "sphere": 1.0}, r"'b': give exactly one shape"),
-    ({"camera": "cam", "parent": "C", "width": 8, "height": 8, "fov_x": 1.0}, r"'cam': camera 'cam' is not an \[\[images\]\] instance"),
+    ({"pinhole": "cam", "parent": "C", "width": 8, "height": 8, "fov_x": 1.0}, r"'cam': pinhole 'cam' is not an \[\[images\]\] instance"),
     ({"chain": "arm", "parent": "C", "axes": ["z", "q"], "offsets": [0, 0, 0], "angles": "p.q", "radius": 0.1},
      r"'arm': axes must be a list"),
     ({"chain": "arm", "parent": "C", "axes": ["z"], "offsets": [0.0], "angles": "p.q", "radius": 0.1},
