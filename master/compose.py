@@ -32,7 +32,8 @@ How (the rules are also in docs/scenario-format.md):
 * ``[system]`` is data only: the master never reads it except through
   references. A string value that is exactly ``"${dotted.path}"`` is replaced by
   the value at that path of the composed scenario (any section, ``[system]``
-  included), keeping its type -- a number, a boolean, an array, a table.
+  included), keeping its type -- a number, a boolean, an array, a table;
+  ``"${dotted.path[i]}"`` is element i (from 0) of the array there.
   References are expanded after all merging, so a file that extends another and
   changes one ``[system]`` value changes every instance parameter referring to
   it. A ``${`` anywhere else in a string is refused (references are whole
@@ -52,7 +53,8 @@ from pathlib import Path
 from .errors import ScenarioError
 
 DATA_SECTION = "system"
-_REF = re.compile(r"^\$\{([A-Za-z0-9_\-]+(?:\.[A-Za-z0-9_\-]+)*)\}$")
+# ${a.b.c} or ${a.b.c[i]}: the whole value at a dotted path, or element i (from 0) of an array there
+_REF = re.compile(r"^\$\{([A-Za-z0-9_\-]+(?:\.[A-Za-z0-9_\-]+)*)(?:\[(\d+)\])?\}$")
 _SELECT = re.compile(r"^([^\[\]]+)\[([^\[\]]+)\]$")
 
 
@@ -273,7 +275,7 @@ def _dotted(where: tuple) -> str:
 
 
 def _expand(data: dict, origin: dict, top: Path) -> dict:
-    def lookup(ref: str, where: tuple, active: tuple):
+    def lookup(ref: str, where: tuple, active: tuple, element: str | None = None):
         node = data
         walked = []
         for part in ref.split("."):
@@ -288,13 +290,21 @@ def _expand(data: dict, origin: dict, top: Path) -> dict:
             chain = " -> ".join(f"${{{_dotted(a)}}}" for a in (*active, dest))
             raise ScenarioError(f"key '{_dotted(where)}': reference cycle {chain}",
                                 file=_file_of(origin, where, top))
-        return walk(copy.deepcopy(node), dest, (*active, dest))
+        value = walk(copy.deepcopy(node), dest, (*active, dest))
+        if element is None:
+            return value
+        if not isinstance(value, list) or int(element) >= len(value):
+            raise ScenarioError(f"key '{_dotted(where)}': ${{{ref}[{element}]}}: "
+                                + (f"'{ref}' is not an array" if not isinstance(value, list)
+                                   else f"'{ref}' has {len(value)} elements (from 0)"),
+                                file=_file_of(origin, where, top))
+        return value[int(element)]
 
     def walk(value, where: tuple, active: tuple):
         if isinstance(value, str):
             m = _REF.match(value)
             if m:
-                return lookup(m.group(1), where, active)
+                return lookup(m.group(1), where, active, m.group(2))
             if "${" in value:
                 raise ScenarioError(f"key '{_dotted(where)}': {value!r}: a reference must be the "
                                     f"whole value (\"${{a.b.c}}\")",

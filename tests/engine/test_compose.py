@@ -102,6 +102,20 @@ def test_reference_keeps_type_of_arrays_tables_and_booleans(tmp_path):
     assert type(p["n"]) is int and type(p["flag"]) is bool
 
 
+def test_reference_to_one_element_of_an_array(tmp_path):
+    f = write(tmp_path / "s.toml", """
+        [system.arm]
+        lengths_m = [0.19, 0.8, 0.21]
+        [scenario]
+        stop_time = 1.0
+        [instance.x]
+        fmu = "x.fmu"
+        step = 0.1
+        parameters = { offsets = [0.0, "${system.arm.lengths_m[0]}", "${system.arm.lengths_m[2]}"] }
+        """)
+    assert compose_file(f)["instance"]["x"]["parameters"]["offsets"] == [0.0, 0.19, 0.21]
+
+
 def test_arrays_of_tables_merge_by_name_and_connections_by_destination(demo_base):
     child = write(demo_base / "child.toml", """
         extends = "base/loop.toml"
@@ -183,6 +197,10 @@ def test_cycle_is_refused_naming_the_files(tmp_path):
      "reference cycle"),
     ('[instance.x]\nparameters = { m = "mass ${system.m}" }\n',
      "a reference must be the whole value"),
+    ('[system]\nv = [1.0, 2.0]\n[instance.x]\nparameters = { m = "${system.v[2]}" }\n',
+     "key 'instance.x.parameters.m': ${system.v[2]}: 'system.v' has 2 elements (from 0)"),
+    ('[system]\nv = 1.0\n[instance.x]\nparameters = { m = "${system.v[0]}" }\n',
+     "${system.v[0]}: 'system.v' is not an array"),
     ('extends = "nowhere.toml"\n', "extends 'nowhere.toml': file not found"),
     ('remove = ["metrics[none]"]\n', "remove 'metrics[none]': nothing at 'metrics[none]'"),
 ])
