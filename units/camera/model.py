@@ -27,6 +27,7 @@ from . import markers as mk
 from .geometry import LatencyQueue, Poses, camera_from_target, feature_in_camera, invalid_outputs
 from . import render as rd
 from . import vision as vs
+from .worker import Worker
 
 @dataclass(frozen=True)
 class CameraConfig:
@@ -184,6 +185,11 @@ class CameraModel:
         st.last_view = (t_s, view)
         if prior is None and st.last_fix is not None and t_s - st.last_fix[0] <= self.cfg.track_timeout_s:
             prior = st.last_fix[1]
+        # the plain frame is encoded and written while the pipeline works on it
+        # (both in OpenCV, which releases the GIL); the overlay needs the result
+        saver = None
+        if self.cfg.save_frames and not self.cfg.debug_overlay:
+            saver = Worker(self._save, image, None, t_ns)
         try:
             m = self.pipeline.measure(image, prior)
         except (cv2.error, np.linalg.LinAlgError, ValueError, FloatingPointError) as exc:
@@ -191,12 +197,26 @@ class CameraModel:
             # of the run: reported (warnings), counted, and never a pose
             m = vs.Measurement.invalid(f"image processing failed: {type(exc).__name__}: {exc}")
             self.failures.append((t_s, m.reason))
+        finally:
+            if saver is not None:
+                saver.result()  # the frame's file exists when its step ends, as without the thread
         if m.valid:
             st.last_fix = (t_s, vs.Prior(m.R_S_F, m.r_F_S))
         self.last_image, self.last_measurement = image, m
-        if self.cfg.save_frames:
+        if self.cfg.save_frames and self.cfg.debug_overlay:
             self._save(image, m, t_ns)
         return image, m
+
+    def close(self) -> None:
+        """No work left running in a worker thread (the end of a run)."""
+        self.renderer.read_noise.wait()
+
+    def prefetch(self, t_image: float) -> None:
+        """The next image is expected at t_image: draw its read noise now, in a
+        worker thread (a guess only saves time; another image time draws its
+        own noise, the same bits)."""
+        if not self.cfg.outage_start_s <= t_image < self.cfg.outage_end_s:
+            self.renderer.prefetch_noise(int(round(t_image * 1e9)), self.cfg.seed)
 
     def step(self, t_image: float, p: Poses, t_out: float, prior: vs.Prior | None = None) -> dict:
         """Take the image at t_image; return the outputs valid at t_out."""

@@ -25,6 +25,7 @@ import cv2
 import numpy as np
 
 from . import markers as mk
+from .worker import Worker
 
 SUBPIXEL_BITS = 4  # cv2 drawing "shift": coordinates carry 1/16 px
 _SHIFT_SCALE = float(1 << SUBPIXEL_BITS)
@@ -202,6 +203,7 @@ class Renderer:
         self.scene_dn = optics.full_sun_dn * gain
         self.last_smear_px = 0.0  # diagnostics: image smear of the last blurred frame
         self._rays_cache = None
+        self.read_noise = ReadNoise((camera.height_px, camera.width_px), optics.read_noise_dn)
 
     @property
     def _rays(self) -> np.ndarray:
@@ -515,18 +517,18 @@ class Renderer:
         return np.mean(self.camera.project(p1[ok]) - self.camera.project(p0[ok]), axis=0)
 
     # --- sensor ---------------------------------------------------------------------
+    def prefetch_noise(self, t_ns: int, seed: int) -> None:
+        """Start drawing the read noise of the frame at ``t_ns`` in a worker
+        thread, while the other units step: render() takes it from there if
+        that frame comes (README, "Worker threads and determinism")."""
+        if self.optics.read_noise_dn > 0.0:
+            self.read_noise.prefetch(t_ns, seed)
+
     def _sensor(self, img: np.ndarray, t_ns: int, seed: int) -> np.ndarray:
         if self.optics.psf_sigma_px > 0.0:
             img = cv2.GaussianBlur(img, (0, 0), self.optics.psf_sigma_px)
         if self.optics.read_noise_dn > 0.0:
-            noise = np.empty(img.shape, np.int16)
-            # cv2's RNG is ~5x faster than numpy's normal for a megapixel; seeded
-            # per frame from (seed, image time) so a frame's bits depend only on
-            # them, not on how many frames came before or on other instances.
-            # int16 noise: each sample is rounded to whole DN, as the ADC would.
-            cv2.setRNGSeed(frame_seed(seed, t_ns))
-            cv2.randn(noise, 0.0, float(self.optics.read_noise_dn))
-            img = cv2.add(img, noise, dtype=cv2.CV_8U)  # saturating
+            img = cv2.add(img, self.read_noise.get(t_ns, seed), dtype=cv2.CV_8U)  # saturating
         return img
 
     def _make_distortion_maps(self):
@@ -577,6 +579,47 @@ def inset_convex(px: np.ndarray, d: float) -> np.ndarray | None:
     if np.any(np.sum((np.roll(out, -1, axis=0) - out) * e, axis=1) <= 0.0):
         return None
     return out
+
+
+class ReadNoise:
+    """The sensor's read noise: int16 samples of N(0, sigma_dn), each rounded
+    to whole DN as the ADC would, a pure function of (seed, image time).
+
+    cv2's RNG is ~5x faster than numpy's normal for a megapixel; it is seeded
+    per frame from (seed, image time), so a frame's bits depend on nothing
+    else: not on how many frames came before, nor on other instances, nor on
+    the thread that draws them (cv2's RNG is per thread, seeded here each
+    time). ``prefetch`` draws one frame ahead in a worker thread (cv2 releases
+    the GIL); ``get`` waits for it when it is that frame's, else draws in the
+    caller's thread -- the same bits either way."""
+
+    def __init__(self, shape: tuple[int, int], sigma_dn: float):
+        self.shape = shape
+        self.sigma_dn = float(sigma_dn)
+        self._pending = None  # ((seed, t_ns), Worker) of the draw in flight
+
+    def draw(self, t_ns: int, seed: int) -> np.ndarray:
+        noise = np.empty(self.shape, np.int16)
+        cv2.setRNGSeed(frame_seed(seed, t_ns))
+        cv2.randn(noise, 0.0, self.sigma_dn)
+        return noise
+
+    def prefetch(self, t_ns: int, seed: int) -> None:
+        self.wait()  # at most one draw in flight
+        self._pending = ((seed, t_ns), Worker(self.draw, t_ns, seed))
+
+    def wait(self) -> None:
+        """Let a draw in flight finish (the end of a run) and forget it."""
+        self.get(-1, 0, draw=False)
+
+    def get(self, t_ns: int, seed: int, draw: bool = True) -> np.ndarray | None:
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            key, worker = pending
+            noise = worker.result()
+            if key == (seed, t_ns):
+                return noise
+        return self.draw(t_ns, seed) if draw else None
 
 
 def frame_seed(seed: int, t_ns: int) -> int:

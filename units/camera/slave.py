@@ -198,7 +198,15 @@ class CameraSlave(UnitSlave):
                 self._next_frame_t = max(self._next_frame_t + self._frame_period, t + 0.5 * self._frame_period)
         self._last_capture_t = None
         self._report_failures()
+        if self._frame_period == 0.0 or t + dt >= self._next_frame_t - 1e-9:
+            self.model.prefetch(t + dt)  # the next step starts with an image
         return out
+
+    def terminate(self):
+        model = getattr(self, "model", None)  # None: terminated before initialisation ended
+        if model is not None:
+            model.close()
+        super().terminate()
 
     def _report_failures(self, limit: int = 5):
         """Frames the image processing failed on become FMI warnings (the

@@ -47,6 +47,25 @@ def test_frames_are_saved_with_documented_names(tmp_path):
     assert np.any(img[..., 0] != img[..., 2])  # the overlay is in colour
 
 
+def test_plain_frame_written_by_a_worker_is_there_when_the_step_returns(tmp_path):
+    """Without the overlay the frame is encoded in a worker thread while the
+    markers are detected: its file exists when step() returns and holds the
+    JPEG of the image the pipeline measured."""
+    model = CameraModel(cameras.sc2_body(save_frames=True, frame_dir=str(tmp_path), frame_tag="cs"))
+    out = model.step(0.5, _poses(model), 0.7)
+    assert out["valid"] and sorted(os.listdir(tmp_path)) == ["cs_0000500000000.jpg"]
+    expected = cv2.imencode(".jpg", model.last_image, [cv2.IMWRITE_JPEG_QUALITY, 90, cv2.IMWRITE_JPEG_OPTIMIZE, 1])[1]
+    assert (tmp_path / "cs_0000500000000.jpg").read_bytes() == expected.tobytes()
+
+
+def test_a_frame_that_cannot_be_written_stops_the_step(tmp_path):
+    blocker = tmp_path / "not_a_folder"
+    blocker.write_text("")
+    model = CameraModel(cameras.sc2_body(save_frames=True, frame_dir=str(blocker), frame_tag="cs"))
+    with pytest.raises(OSError):
+        model.step(0.5, _poses(model), 0.7)
+
+
 def test_mount_offset_is_applied():
     """Moving the camera on its host moves the measured pose the same way."""
     base = CameraModel(cameras.sc2_body())

@@ -1,4 +1,6 @@
 """Renderer: determinism, sensor noise, visibility and painter's order."""
+import threading
+
 import numpy as np
 import pytest
 
@@ -25,6 +27,24 @@ def test_same_seed_same_bits_other_seed_other_noise(model):
     assert a.dtype == np.uint8 and a.shape == (1024, 1024)
     assert np.array_equal(a, b)
     assert not np.array_equal(a, c) and not np.array_equal(a, d)
+
+
+def test_noise_drawn_ahead_in_a_worker_thread_is_the_frames_own(model):
+    """The read noise a worker thread draws one frame ahead is bit for bit the
+    noise the frame would draw itself; a wrong guess of the image time is
+    discarded and changes nothing."""
+    view = _view(model, [-2.5, 0.1, 0.0])
+    alone = model.renderer.render(view, t_ns=200_000_000, seed=5)
+    noise = model.renderer.read_noise
+    model.renderer.prefetch_noise(200_000_000, 5)
+    worker = noise._pending[1]
+    ahead = model.renderer.render(view, t_ns=200_000_000, seed=5)
+    assert noise._pending is None and worker._thread.ident != threading.get_ident()
+    assert np.array_equal(worker.result(), noise.draw(200_000_000, 5))
+    model.renderer.prefetch_noise(400_000_000, 5)  # another frame comes instead
+    wrong_guess = model.renderer.render(view, t_ns=200_000_000, seed=5)
+    assert np.array_equal(alone, ahead) and np.array_equal(alone, wrong_guess)
+    assert not np.array_equal(alone, model.renderer.render(view, t_ns=400_000_000, seed=5))
 
 
 def test_read_noise_has_the_configured_sigma(model):
