@@ -12,6 +12,22 @@ ROOTS = ("master", "units", "contract")
 DATA_PATTERNS = ["*.toml", "*.md", "*.c", "*.h", "*.json", "*.xml", "*.png", "*.txt"]
 
 
+def _data_patterns(package_dir: Path) -> list[str]:
+    """DATA_PATTERNS for the package's own folder and for every folder below it that is
+    no package itself (a C model's src/, the shared glue's c/): setuptools ships a
+    package's data only from globs relative to it, and without these a non-editable
+    install could not build the C FMUs."""
+    patterns = list(DATA_PATTERNS)
+    for sub in sorted(p for p in package_dir.rglob("*") if p.is_dir()):
+        rel = sub.relative_to(package_dir)
+        if "tests" in rel.parts or "__pycache__" in rel.parts or (sub / "__init__.py").exists() \
+                or any((package_dir / Path(*rel.parts[:k]) / "__init__.py").exists()
+                       for k in range(1, len(rel.parts))):
+            continue
+        patterns += [f"{rel.as_posix()}/{pattern}" for pattern in DATA_PATTERNS]
+    return patterns
+
+
 def _packages():
     packages, package_dir = [], {}
     for root in ROOTS:
@@ -29,5 +45,5 @@ packages, package_dir = _packages()
 setup(
     packages=packages,
     package_dir=package_dir,
-    package_data={name: DATA_PATTERNS for name in packages},
+    package_data={name: _data_patterns(Path(package_dir[name])) for name in packages},
 )

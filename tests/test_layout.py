@@ -107,3 +107,32 @@ def test_the_master_names_no_spacecraft():
             for p in sorted((ROOT / "master").rglob("*.py")) if "tests" not in p.parts
             for n, line in enumerate(p.read_text().splitlines(), 1) if word.search(line)]
     assert not hits, "spacecraft words in master/:\n" + "\n".join(hits)
+
+
+def test_every_c_source_is_package_data(monkeypatch):
+    # a non-editable install (`pip install .`) must carry the C sources the build
+    # compiles: the shared FMI glue (contract/cfmu/c) and each C model's src/
+    import fnmatch
+    import runpy
+
+    import setuptools
+    given = {}
+    monkeypatch.setattr(setuptools, "setup", lambda **kw: given.update(kw))
+    monkeypatch.chdir(ROOT)
+    runpy.run_path(str(ROOT / "setup.py"))
+    folders = {Path(d): name for name, d in given["package_dir"].items()}
+    sources = [p.relative_to(ROOT) for root in ("master", "units", "contract")
+               for ext in ("*.c", "*.h") for p in (ROOT / root).rglob(ext) if "tests" not in p.parts]
+    assert any(p.parts[:3] == ("contract", "cfmu", "c") for p in sources)
+
+    def shipped(source: Path) -> bool:
+        for folder, name in folders.items():
+            if source.is_relative_to(folder):
+                rel = source.relative_to(folder).as_posix()
+                if any(fnmatch.fnmatch(rel, pat) and rel.count("/") == pat.count("/")
+                       for pat in given["package_data"][name]):
+                    return True
+        return False
+
+    missing = [str(p) for p in sources if not shipped(p)]
+    assert not missing, "C sources a non-editable install leaves out: " + ", ".join(missing)
