@@ -7,8 +7,10 @@ Units are found by scanning ``units/*/unit.toml``:
   generated and packed by pythonfmu's FmuBuilder into ``<out>/<unit>.fmu``.
   Unique names matter: pythonfmu FMUs share the host's interpreter, and two
   FMUs whose scripts had the same module name could not live in one process.
-  The modelDescription is completed by `UnitSlave.to_xml` (units, structured
-  names, ModelStructure) and the build refuses an FMU `fmpy validate` rejects.
+  The modelDescription is the project's one writer's
+  (`UnitSlave.model_description`, proxops.contract.cfmu.model_description): pythonfmu's
+  builder serialises its tree, the build puts the writer's text back, and refuses an
+  FMU `fmpy validate` rejects.
 * ``kind = "c"``: the unit's own ``builder(out_dir, force)`` is called (it builds
   through :mod:`proxops.contract.cfmu`, the one C FMU pipeline).
 
@@ -36,6 +38,7 @@ import zipfile
 from pathlib import Path
 
 from proxops.contract.cfmu import BuildError  # one error class for every build (C and Python units)
+from proxops.contract.cfmu.model_description import relaid
 
 from .fmu_archive import rewrite_members
 from .pythonfmu_backend import BackendPatchError, patch_fmu as patch_backend_fmu
@@ -373,6 +376,7 @@ def _build_python_unit(manifest: UnitManifest, out_dir: Path) -> list[Path]:
                 sys.modules.pop(ident, None)
                 while str(script.parent) in sys.path:
                     sys.path.remove(str(script.parent))
+        _model_description_as_written(staged)
         try:
             patch_backend_fmu(staged)    # pythonfmu 0.7.0's exit-time double release (issue 16)
         except BackendPatchError as exc:
@@ -387,6 +391,13 @@ def _build_python_unit(manifest: UnitManifest, out_dir: Path) -> list[Path]:
         if staged.exists():
             staged.unlink()
     return [final]
+
+
+def _model_description_as_written(fmu: Path):
+    """pythonfmu's builder writes the tree UnitSlave.to_xml gives it through minidom;
+    the FMU gets the one writer's own text instead (same content, its layout)."""
+    rewrite_members(fmu, lambda name, data: (relaid(data).encode(), 1)
+                    if name == "modelDescription.xml" else (data, 0))
 
 
 def _documentation(manifest: UnitManifest, folder: Path) -> Path:

@@ -1,12 +1,14 @@
-"""The one modelDescription writer of the project's C FMUs (lxml), FMI 2.0 and 3.0.
+"""The one modelDescription writer of the project's FMUs (lxml), FMI 2.0 and 3.0.
 
 A model lists its variables once (:class:`Variable`) and its model structure by
 variable names (:class:`Unknown`); :func:`write` gives the modelDescription.xml
 text for either FMI version: FMI 2.0 ``ScalarVariable``s with 1-based indices in
 ``ModelStructure``, FMI 3.0 typed variables (``Float64``, ``Int32``,
-``Boolean``; arrays with a ``<Dimension>``) with value references. Units get their
-``<BaseUnit>`` from the SI table (:mod:`proxops.contract.si`). The Python units
-go through pythonfmu's own writer (completed by ``units/common/fmu_slave.py``).
+``Boolean``, ``String``; arrays with a ``<Dimension>``) with value references.
+Units get their ``<BaseUnit>`` from the SI table (:mod:`proxops.contract.si`).
+The C FMUs (plant, decoupled controller, demo and test models) and the Python
+units (``UnitSlave.model_description`` in ``units/common/fmu_slave.py``) all
+take their modelDescription.xml from :func:`write`.
 """
 from __future__ import annotations
 
@@ -16,14 +18,14 @@ from lxml import etree
 
 from proxops.contract import si
 
-_FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
+_FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
 
 
 @dataclass(frozen=True)
 class Variable:
     name: str
     vr: int
-    type: str = "Real"             # Real | Integer | Boolean
+    type: str = "Real"             # Real | Integer | Boolean | String
     causality: str = "local"
     variability: str = "continuous"
     initial: str | None = None
@@ -47,6 +49,8 @@ def _value(v: Variable, x) -> str:
         return repr(float(x))
     if v.type == "Boolean":
         return "true" if x else "false"
+    if v.type == "String":
+        return str(x)
     return str(int(x))
 
 
@@ -76,12 +80,17 @@ def _variable_fmi2(parent, v: Variable, index: dict[str, int]):
 
 
 def _variable_fmi3(parent, v: Variable, vr_of: dict[str, int]):
+    # FMI 3.0 gives a String's start as <Start value=".."/> children, not an attribute
+    start_attribute = v.start is not None and v.type != "String"
     el = etree.SubElement(parent, _FMI3_TYPE[v.type], _attrs([
         ("name", v.name), ("valueReference", str(v.vr)), ("description", v.description),
         ("causality", v.causality), ("variability", v.variability), ("initial", v.initial),
         ("unit", v.unit if v.type == "Real" else None),
-        ("start", " ".join(_value(v, x) for x in v.start) if v.start is not None else None),
+        ("start", " ".join(_value(v, x) for x in v.start) if start_attribute else None),
         ("derivative", str(vr_of[v.derivative]) if v.derivative else None)]))
+    if v.type == "String" and v.start is not None:
+        for x in v.start:
+            etree.SubElement(el, "Start", value=_value(v, x))
     if v.size > 1:
         etree.SubElement(el, "Dimension", start=str(v.size))
 
@@ -93,21 +102,38 @@ def _unknown(parent, tag: str, u: Unknown, ref: dict[str, int], key: str):
         ("dependenciesKind", " ".join(u.kinds) if u.kinds else None)]))
 
 
+def _annotations(root, fmi2: bool, annotations: dict[str, list[tuple[str, dict[str, str]]]]):
+    """A tool's own elements: FMI 2.0 VendorAnnotations/Tool, FMI 3.0 Annotations/Annotation."""
+    if not annotations:
+        return
+    group = etree.SubElement(root, "VendorAnnotations" if fmi2 else "Annotations")
+    for tool, elements in annotations.items():
+        holder = etree.SubElement(group, "Tool", name=tool) if fmi2 else \
+            etree.SubElement(group, "Annotation", type=tool)
+        for tag, attrs in elements:
+            etree.SubElement(holder, tag, attrs)
+
+
 def write(fmi_version: int, *, model_name: str, token: str, variables: list[Variable],
           interfaces: dict[str, dict[str, str]], description: str | None = None,
           generation_tool: str | None = None, default_experiment: dict[str, str] | None = None,
           log_categories: list[tuple[str, str]] = (), source_files: list[str] = (),
           outputs: list[Unknown] = (), derivatives: list[Unknown] = (),
-          initial_unknowns: list[Unknown] = (), event_indicators: int | None = None) -> str:
+          initial_unknowns: list[Unknown] = (), event_indicators: int | None = None,
+          attributes: dict[str, str] | None = None,
+          annotations: dict[str, list[tuple[str, dict[str, str]]]] | None = None) -> str:
     """modelDescription.xml of one FMU. ``interfaces``: ``{"CoSimulation": {attr: value}}``
     and/or ``"ModelExchange"``, in the order to write them; ``source_files`` (FMI 2.0)
-    go into the CoSimulation element."""
+    go into the CoSimulation element. ``attributes``: more attributes of the root
+    (author, license, generationDateAndTime, ...); ``annotations``: per tool, the
+    elements (tag, attributes) a tool keeps in the model description."""
     fmi2 = int(fmi_version) == 2
     root = etree.Element("fmiModelDescription", _attrs([
         ("fmiVersion", "2.0" if fmi2 else "3.0"), ("modelName", model_name),
         ("guid" if fmi2 else "instantiationToken", token), ("description", description),
         ("generationTool", generation_tool), ("variableNamingConvention", "structured"),
-        ("numberOfEventIndicators", str(event_indicators) if fmi2 and event_indicators is not None else None)]))
+        ("numberOfEventIndicators", str(event_indicators) if fmi2 and event_indicators is not None else None),
+        *(attributes or {}).items()]))
     for tag, attrs in interfaces.items():
         el = etree.SubElement(root, tag, attrs)
         if fmi2 and tag == "CoSimulation" and source_files:
@@ -121,6 +147,8 @@ def write(fmi_version: int, *, model_name: str, token: str, variables: list[Vari
             etree.SubElement(cats, "Category", name=name, description=text)
     if default_experiment:
         etree.SubElement(root, "DefaultExperiment", default_experiment)
+    if fmi2:   # FMI 2.0 keeps them before the variables, FMI 3.0 after the model structure
+        _annotations(root, fmi2, annotations)
     mv = etree.SubElement(root, "ModelVariables")
     index = {v.name: k for k, v in enumerate(variables, start=1)}
     vr_of = {v.name: v.vr for v in variables}
@@ -139,8 +167,20 @@ def write(fmi_version: int, *, model_name: str, token: str, variables: list[Vari
                               ("InitialUnknown", initial_unknowns)):
             for u in unknowns:
                 _unknown(ms, tag, u, vr_of, "valueReference")
-    text = etree.tostring(root, encoding="unicode", pretty_print=True)
-    return '<?xml version="1.0" encoding="UTF-8"?>\n' + text
+        _annotations(root, fmi2, annotations)
+    return _text(root)
+
+
+def _text(root) -> str:
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + etree.tostring(root, encoding="unicode",
+                                                                       pretty_print=True)
+
+
+def relaid(xml: bytes) -> str:
+    """A model description laid out as :func:`write` lays it out: for a tool that
+    takes the writer's tree and serialises it again its own way (pythonfmu's builder
+    uses minidom), so the file in the FMU is the writer's text again."""
+    return _text(etree.fromstring(xml, etree.XMLParser(remove_blank_text=True)))
 
 
 def build_description(model_identifier: str, source_files: list[str]) -> str:

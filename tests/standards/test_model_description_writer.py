@@ -1,4 +1,4 @@
-"""The one modelDescription writer of the C FMUs (proxops.contract.cfmu.model_description):
+"""The one modelDescription writer of every FMU (proxops.contract.cfmu.model_description):
 its FMI 2.0 and 3.0 output passes FMPy's schema validation and reads back as written."""
 import pytest
 from fmpy.model_description import read_model_description
@@ -53,3 +53,25 @@ def test_fmi3_array_has_its_dimension_and_fmi2_refuses_one(tmp_path):
     assert [int(dim.start) for dim in v.dimensions] == [3] and v.start == "1.0 2.0 3.0"
     with pytest.raises(ValueError, match="'v'.*no arrays"):
         md.write(2, model_name="a", token="{t}", variables=[arr], interfaces={"CoSimulation": {"modelIdentifier": "a"}})
+
+
+@pytest.mark.parametrize("fmi3", [False, True])
+def test_strings_root_attributes_and_a_tools_annotations(tmp_path, fmi3):
+    # what the Python units need from the writer (UnitSlave.model_description)
+    variables = [md.Variable("time", 0, causality="independent")] if fmi3 else []
+    variables += [md.Variable("folder", 1, "String", "parameter", "fixed", initial="exact", start=("a b",)),
+                  md.Variable("x", 2, causality="parameter", variability="fixed", start=(0.1 + 0.2,))]
+    text = md.write(3 if fmi3 else 2, model_name="s", token="{t}", variables=variables,
+                    interfaces={"CoSimulation": {"modelIdentifier": "s"}},
+                    attributes={"author": "proxops", "license": "BSD-3-Clause"},
+                    annotations={"proxops": [("Unit", {"unit": "s", "slot": "imu"})]})
+    path = tmp_path / "modelDescription.xml"
+    path.write_text(text)
+    d = read_model_description(str(path), validate=True)
+    by_name = {v.name: v for v in d.modelVariables}
+    assert by_name["folder"].type == "String" and by_name["folder"].start == "a b"
+    assert float(by_name["x"].start) == 0.1 + 0.2      # every digit a float needs
+    assert d.author == "proxops" and d.license == "BSD-3-Clause"
+    assert ('<Tool name="proxops">' if not fmi3 else '<Annotation type="proxops">') in text
+    assert '<Unit unit="s" slot="imu"/>' in text
+    assert md.relaid(text.encode()) == text

@@ -17,8 +17,9 @@ structured names (``F_C[1]``..), keeps their values in numpy arrays, computes
 the time-zero outputs when initialisation ends (pythonfmu alone only computes
 in ``do_step``; during initialisation mode a get after a set recomputes them),
 and turns a Python exception into a logged Error-status
-message instead of a Fatal crash. It also writes a modelDescription that
-`fmpy validate` accepts: units with SI base units, a complete ModelStructure.
+message instead of a Fatal crash. Its modelDescription comes from the project's
+one writer (as the C FMUs'), which `fmpy validate` accepts: units with SI base
+units, a complete ModelStructure.
 
 Inputs: ``u`` maps port name -> float/int/bool (scalars) or a read-only numpy
 view (vectors, live: copy it to keep it). Values set before ``doStep(t, dt)``
@@ -50,11 +51,13 @@ from typing import Any, ClassVar
 
 import numpy as np
 from pythonfmu import Fmi2Slave
+from pythonfmu._version import __version__ as PYTHONFMU_VERSION
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
-from pythonfmu.variables import Boolean, Integer, Real, String
+from pythonfmu.fmi2slave import FMI2_MODEL_OPTIONS
+from pythonfmu.variables import Boolean, Integer, Real, ScalarVariable, String
 
-from proxops.contract import si
+from proxops.contract.cfmu import model_description as md
 
 from .contract import ContractError, Port, base_units, find_contract
 
@@ -609,28 +612,81 @@ class UnitSlave(Fmi2Slave):
 
     # ------------------------------------------------------------- modelDescription
     def to_xml(self, model_options: dict | None = None) -> ET.Element:
+        """What pythonfmu's builder asks for: the tree of :meth:`model_description`
+        (the build then puts that text itself into the FMU, units/build.py)."""
+        return ET.fromstring(self.model_description(model_options).encode())
+
+    def model_description(self, model_options: dict | None = None) -> str:
+        """This unit's modelDescription.xml, from the project's one writer
+        (proxops.contract.cfmu.model_description): every port and parameter as
+        FMI 2.0 scalar variables with SI units; every output in Outputs with no
+        direct dependency on inputs (a unit's outputs change only in doStep), and
+        in InitialUnknowns depending on the inputs and parameters (they are
+        computed from them when initialisation ends)."""
+        variables = self._described_variables()
+        knowns = tuple(v.name for v in variables if v.causality in ("input", "parameter"))
+        outputs = [v.name for v in variables if v.causality == "output"]
+        return md.write(
+            2, model_name=self.unit_name or self.modelName, token=str(self.guid),
+            description=self._model_attribute("description"),
+            generation_tool=f"PythonFMU {PYTHONFMU_VERSION}",
+            attributes=_attrs_present(**{k: self._model_attribute(k)
+                                         for k in ("author", "license", "version", "copyright")}),
+            variables=variables, interfaces={"CoSimulation": self._co_simulation_options(model_options)},
+            log_categories=list(self.log_categories.items()),
+            default_experiment=self._default_experiment_attributes(),
+            annotations={"proxops": [("Unit", self._unit_annotation())]},
+            outputs=[md.Unknown(name, dependencies=()) for name in outputs],
+            initial_unknowns=[md.Unknown(name, dependencies=knowns, kinds=("dependent",) * len(knowns))
+                              for name in outputs])
+
+    def _model_attribute(self, name: str):
+        """pythonfmu's rule: a class attribute first (its __init__ sets the instance's to None)."""
+        return getattr(type(self), name, getattr(self, name, None))
+
+    def _described_variables(self) -> list:
+        """The registered FMI variables as the writer's Variables, starts read
+        through the variables' getters (what the instance holds now)."""
+        unit_of = {s: p.unit for p in self._spec.ports if p.unit for s in p.scalar_names}
+        out = []
+        for v in self.vars.values():
+            kind = type(v).__name__          # pythonfmu's Real, Integer, Boolean, String
+            start = (v.getter(),) if ScalarVariable.requires_start(v) else None
+            out.append(md.Variable(
+                name=v.name, vr=v.value_reference, type=kind, causality=v.causality.name,
+                variability=v.variability.name, initial=v.initial.name if v.initial else None,
+                unit=unit_of.get(v.name) if kind == "Real" else None, start=start,
+                description=v.description))
+        return out
+
+    def _co_simulation_options(self, model_options: dict | None) -> dict[str, str]:
+        """pythonfmu's CoSimulation capability flags, with FMU state when the unit offers it."""
         options = dict(model_options or {})
         if self.can_get_set_state:
             options.setdefault("canGetAndSetFMUstate", True)
             options.setdefault("canSerializeFMUstate", True)
-        root = super().to_xml(options)
-        if self.unit_name:
-            root.set("modelName", self.unit_name)
-        complete_model_description(root, self._spec.ports)
-        _replace(root, "VendorAnnotations", self._vendor_annotations())
-        return root
+        flags = {o.name: str(options.get(o.name, o.value)).lower() for o in FMI2_MODEL_OPTIONS}
+        return flags | {"modelIdentifier": self.modelName, "canNotUseMemoryManagementFunctions": "true"}
 
-    def _vendor_annotations(self) -> ET.Element:
+    def _default_experiment_attributes(self) -> dict[str, str] | None:
+        experiment = getattr(self, "default_experiment", None)
+        if experiment is None:
+            return None
+        return _attrs_present(startTime=experiment.start_time, stopTime=experiment.stop_time,
+                              stepSize=experiment.step_size, tolerance=experiment.tolerance)
+
+    def _unit_annotation(self) -> dict[str, str]:
         """Which unit and slot this FMU is, for tools (``proxops check`` can take the
         slot from here); FMI 2.0 lets a tool put its own content under Tool."""
-        annotations = ET.Element("VendorAnnotations")
-        tool = ET.SubElement(annotations, "Tool", name="proxops")
         attrs = {"unit": self.unit_name or type(self).__name__,
                  "interface": self.interface_digest()}
         if self.slot:
             attrs["slot"] = self.slot
-        ET.SubElement(tool, "Unit", attrs)
-        return annotations
+        return attrs
+
+
+def _attrs_present(**values) -> dict[str, str]:
+    return {k: str(v) for k, v in values.items() if v is not None}
 
 
 def _copyable(value) -> bool:
@@ -647,77 +703,3 @@ def _check_bounds(param: Param, port: Port, arr: np.ndarray):
             raise UnitError(f"parameter {scalar} = {v} is below its minimum {param.min}")
         if param.max is not None and v > param.max:
             raise UnitError(f"parameter {scalar} = {v} is above its maximum {param.max}")
-
-
-# ---------------------------------------------------------------- XML post-processing
-
-_FMI2_ORDER = ["CoSimulation", "ModelExchange", "UnitDefinitions", "TypeDefinitions",
-               "LogCategories", "DefaultExperiment", "VendorAnnotations", "ModelVariables",
-               "ModelStructure"]
-
-
-def complete_model_description(root: ET.Element, ports) -> ET.Element:
-    """Make pythonfmu's FMI 2.0 modelDescription complete and compliant.
-
-    Adds UnitDefinitions (SI base units) and ``unit=`` on every Real, and
-    rewrites ModelStructure: every output in Outputs with no direct
-    dependency on inputs (a unit's outputs change only in doStep), and in
-    InitialUnknowns depending on the inputs and parameters (they are computed
-    from them when initialisation ends).
-    """
-    unit_of = {s: p.unit for p in ports if p.unit for s in p.scalar_names}
-    variables = root.find("ModelVariables")
-    index_of, inputs, knowns, outputs = {}, [], [], []
-    for i, sv in enumerate(variables.findall("ScalarVariable"), start=1):
-        name = sv.get("name")
-        index_of[name] = i
-        real = sv.find("Real")
-        if real is not None and name in unit_of:
-            real.set("unit", unit_of[name])
-        causality = sv.get("causality")
-        if causality == "output":
-            outputs.append(i)
-        elif causality == "input":
-            inputs.append(i)
-            knowns.append(i)
-        elif causality == "parameter":
-            knowns.append(i)
-
-    _replace(root, "UnitDefinitions", _unit_definitions(sorted(set(unit_of.values()))))
-    structure = ET.Element("ModelStructure")
-    if outputs:
-        outs = ET.SubElement(structure, "Outputs")
-        for i in outputs:
-            ET.SubElement(outs, "Unknown", index=str(i), dependencies="")
-        init = ET.SubElement(structure, "InitialUnknowns")
-        deps = " ".join(map(str, knowns))
-        kinds = " ".join(["dependent"] * len(knowns))
-        for i in outputs:
-            attrs = {"index": str(i), "dependencies": deps}
-            if knowns:
-                attrs["dependenciesKind"] = kinds
-            ET.SubElement(init, "Unknown", attrs)
-    _replace(root, "ModelStructure", structure)
-    return root
-
-
-def _unit_definitions(units) -> ET.Element:
-    defs = ET.Element("UnitDefinitions")
-    for unit in units:
-        u = ET.SubElement(defs, "Unit", name=unit)
-        ET.SubElement(u, "BaseUnit", si.base_unit_attributes(unit))
-    return defs
-
-
-def _replace(root: ET.Element, tag: str, new: ET.Element):
-    """Insert or replace a top-level element, keeping the FMI 2.0 schema order."""
-    old = root.find(tag)
-    if old is not None:
-        root.remove(old)
-    rank = _FMI2_ORDER.index(tag)
-    position = len(root)
-    for i, child in enumerate(list(root)):
-        if child.tag in _FMI2_ORDER and _FMI2_ORDER.index(child.tag) > rank:
-            position = i
-            break
-    root.insert(position, new)

@@ -84,6 +84,16 @@ def test_model_description_has_units_structure_and_unique_identifier(faulty_fmu)
     assert tag.get("slot") == "imu" and tag.get("unit") == "faulty_test" and tag.get("interface")
 
 
+def test_model_description_is_the_one_writers_text(faulty_fmu):
+    # pythonfmu's builder serialises the tree its own way; the build puts the
+    # writer's text (proxops.contract.cfmu.model_description) into the FMU
+    from proxops.contract.cfmu.model_description import relaid
+    with zipfile.ZipFile(faulty_fmu) as z:
+        raw = z.read("modelDescription.xml")
+    assert raw.decode() == relaid(raw)
+    assert raw.startswith(b'<?xml version="1.0" encoding="UTF-8"?>\n<fmiModelDescription ')
+
+
 def test_time_zero_outputs_and_step(faulty):
     faulty.set("gain", 2.0)
     faulty.set("offset_C", [0.0, 0.0, 0.5])
