@@ -28,6 +28,18 @@ Scenario section (all optional; docs/scenario-format.md, Campaigns)::
     name = "actuator"
     replace = ["actuator=actuator_real"]      # swap the real unit in
     # set = ["body.r_com=[0.02, 0.0, 0.0]"]  # or move a parameter to its worst case
+
+    [[analysis.error_budget.sources]]        # a source run from another scenario file
+    name = "sensing"
+    scenario = "nominal.toml"                # relative to this file (or a scenario name)
+    replace = ["actuator=actuator_ideal"]
+
+    [[analysis.error_budget.sources]]
+    name = "sensor A"
+    extends = "sensing"                      # an earlier source's scenario, replace and set, then these
+    replace = ["sensor_a=sensor_a_real"]
+    baseline = "sensing"                     # deviation from that source's run, not the benchmark
+    breakdown_of = "sensing"                 # a part of that source: left out of the linear sum
 """
 from __future__ import annotations
 
@@ -54,8 +66,10 @@ from .runner import find_scenario
 class RunSpec:
     index: int
     label: str
-    overrides: dict  # sets, replaces
+    overrides: dict  # sets, replaces, seed; "scenario": the file run instead of the campaign's
     out_dir: str
+    baseline: str = "benchmark"     # error budget: the run this one's deviation is taken from
+    breakdown_of: str | None = None  # error budget: the source this one is a part of
 
 
 # -- dispersions -------------------------------------------------------------
@@ -128,16 +142,56 @@ def monte_carlo_runs(sc, n_runs: int, seed: int, out: Path) -> list[RunSpec]:
 
 
 def error_budget_runs(sc, out: Path) -> list[RunSpec]:
+    """The benchmark run, then one run per source: its ``replace``/``set`` on the
+    benchmark scenario, or on its own ``scenario`` file; ``extends`` starts from an
+    earlier source's scenario and overrides, ``baseline`` names the earlier run its
+    deviation is taken from (default the benchmark)."""
     sources = sc.extra.get("analysis", {}).get("error_budget", {}).get("sources", [])
     if not sources:
         raise ScenarioError("no [[analysis.error_budget.sources]] in the scenario", file=sc.path)
     runs = [RunSpec(0, "benchmark", {"sets": [], "replaces": []}, str(out / "runs" / "benchmark"))]
+    by_name = {"benchmark": runs[0]}
     for k, src in enumerate(sources, start=1):
         name = src.get("name") or f"source_{k}"
-        runs.append(RunSpec(k, name, {"sets": list(src.get("set", [])),
-                                      "replaces": list(src.get("replace", []))},
-                            str(out / "runs" / _slug(name))))
+        if name in by_name:
+            raise ScenarioError(f"error budget source {name!r}: the name is used twice", file=sc.path)
+        overrides = {"sets": [], "replaces": []}
+        if "extends" in src:
+            parent = _earlier_source(sc, by_name, name, "extends", src["extends"])
+            overrides = json.loads(json.dumps(parent.overrides))  # a copy, never shared
+        if "scenario" in src:
+            overrides["scenario"] = str(_source_scenario(sc, name, src["scenario"]))
+        overrides["sets"] += list(src.get("set", []))
+        overrides["replaces"] += list(src.get("replace", []))
+        baseline = _earlier_source(sc, by_name, name, "baseline", src.get("baseline", "benchmark"))
+        part_of = src.get("breakdown_of")
+        if part_of is not None and part_of not in {s.get("name") for s in sources}:
+            raise ScenarioError(f"error budget source {name!r}: breakdown_of {part_of!r} names no "
+                                "source", file=sc.path)
+        spec = RunSpec(k, name, overrides, str(out / "runs" / _slug(name)),
+                       baseline=baseline.label, breakdown_of=part_of)
+        runs.append(spec)
+        by_name[name] = spec
     return runs
+
+
+def _earlier_source(sc, by_name: dict, name: str, key: str, wanted) -> RunSpec:
+    if wanted not in by_name:
+        raise ScenarioError(f"error budget source {name!r}: {key} {wanted!r} is not the benchmark "
+                            "or an earlier source", file=sc.path)
+    return by_name[wanted]
+
+
+def _source_scenario(sc, name: str, ref: str) -> Path:
+    """A source's own scenario: a file next to the campaign's scenario, else a name."""
+    path = Path(sc.path).parent / ref
+    if path.is_file():
+        return path.resolve()
+    try:
+        return find_scenario(ref).resolve()
+    except ProxopsError:
+        raise ScenarioError(f"error budget source {name!r}: scenario {ref!r} not found next to "
+                            "the scenario nor by name", file=sc.path) from None
 
 
 def _slug(name: str) -> str:
@@ -183,6 +237,7 @@ def execute(scenario_path: str, spec: RunSpec, timeout_s: float, stop_time=None)
     stale_run = _run_id(out / "summary.json")
     _atomic_json(out / "overrides.json", {"label": spec.label, **spec.overrides})
     # the run stops itself at the limit (MCAP and summary kept); killed 30 s later if not
+    scenario_path = spec.overrides.get("scenario") or scenario_path  # an error-budget source's own
     cmd = [sys.executable, "-m", "proxops.master.cli", "run", scenario_path, "--out", str(out),
            "--quiet", "--timeout", repr(float(timeout_s))]
     for s in spec.overrides.get("sets", []):
@@ -402,27 +457,53 @@ def write_table(path: Path, results: dict):
     os.replace(tmp, path)
 
 
-def budget(results: dict) -> dict:
-    """Error budget: each source's metric deviation from the benchmark run (§6.2)."""
+def budget(results: dict, specs=()) -> dict:
+    """Error budget: each source's metric deviation from the benchmark run (§6.2),
+    or from the source's ``baseline`` run; ``specs`` (the campaign's RunSpecs) say
+    which. The linear sum leaves out the sources that break another one down."""
     bench = results.get(0)
     if bench is None or not bench["ok"]:
         raise CampaignError("the benchmark run failed; no error budget without it"
                             + (f": {bench['reason']}" if bench else ""))
+    by_label = {r["label"]: r for r in results.values()}
+    spec_of = {s.label: s for s in specs}
     table = {}
     for idx in sorted(results):
         if idx == 0:
             continue
         r = results[idx]
-        row = {}
-        for name, b in bench["metrics"].items():
-            v = r["metrics"].get(name)
-            if isinstance(v, (int, float)) and isinstance(b, (int, float)) and not isinstance(v, bool):
-                d = float(v) - float(b)
-                row[name] = {"value": float(v), "deviation": d,
-                             "order": None if d == 0 else int(math.floor(math.log10(abs(d))))}
-        table[r["label"]] = {"ok": r["ok"], "reason": r["reason"], "metrics": row}
+        spec = spec_of.get(r["label"])
+        base_label = spec.baseline if spec else "benchmark"
+        base = by_label.get(base_label)
+        ok, reason = r["ok"], r["reason"]
+        if ok and not (base and base["ok"]):
+            ok, reason = False, f"its baseline run {base_label!r} failed"
+        table[r["label"]] = {"ok": ok, "reason": reason, "baseline": base_label,
+                             "breakdown_of": spec.breakdown_of if spec else None,
+                             "metrics": _deviations(r["metrics"], base["metrics"]) if ok else {}}
     total = {}
     for src in table.values():
+        if src["breakdown_of"] is not None:
+            continue  # counted in the source it breaks down
         for name, m in src["metrics"].items():
             total[name] = total.get(name, 0.0) + abs(m["deviation"])  # summed linearly, as §6.2
     return {"benchmark": bench["metrics"], "sources": table, "linear_sum": total}
+
+
+def _deviations(metrics: dict, baseline: dict) -> dict:
+    row = {}
+    for name, b in baseline.items():
+        v = metrics.get(name)
+        if _is_number(v) and _is_number(b):
+            d = float(v) - float(b)
+            row[name] = {"value": float(v), "deviation": d, "order": order_of_magnitude(d)}
+    return row
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def order_of_magnitude(x: float):
+    """The power of ten of |x| as Tables 10/11 give it (3.9e-3 -> -3); None for 0."""
+    return None if x == 0 else int(math.floor(math.log10(abs(x))))

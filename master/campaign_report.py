@@ -132,7 +132,7 @@ def error_budget(scenario, options: CampaignOptions = CampaignOptions()) -> int:
         campaign.check_manifest(out, wanted, resuming=options.resume)
         results = options.run_all(path, specs)
         try:
-            table = campaign.budget(results)
+            table = campaign.budget(results, specs)
         except campaign.CampaignError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 1
@@ -154,10 +154,11 @@ def _eb_csv(path, table):
     names = sorted(table["benchmark"])
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["source", "ok", *[f"{n} deviation" for n in names]])
-        w.writerow(["benchmark", True, *[table["benchmark"].get(n) for n in names]])
+        w.writerow(["source", "ok", "baseline", *[f"{n} deviation" for n in names]])
+        w.writerow(["benchmark", True, "", *[table["benchmark"].get(n) for n in names]])
         for src, row in table["sources"].items():
-            w.writerow([src, row["ok"], *[row["metrics"].get(n, {}).get("deviation", "") for n in names]])
+            w.writerow([src, row["ok"], row["baseline"],
+                        *[row["metrics"].get(n, {}).get("deviation", "") for n in names]])
 
 
 def _histograms(results, out_dir: Path) -> list[Path]:
@@ -242,7 +243,9 @@ def _eb_table(table):
     rows = ""
     for src, row in table["sources"].items():
         cells = "".join(f"<td>{_num(row['metrics'].get(n, {}).get('deviation'))}</td>" for n in names)
-        rows += f"<tr><td>{html.escape(src)}{'' if row['ok'] else ' (failed)'}</td>{cells}</tr>"
+        against = "" if row["baseline"] == "benchmark" else f" (minus {html.escape(row['baseline'])})"
+        rows += (f"<tr><td>{html.escape(src)}{against}{'' if row['ok'] else ' (failed)'}</td>"
+                 f"{cells}</tr>")
     total = "".join(f"<td>{_num(table['linear_sum'].get(n))}</td>" for n in names)
     return (f"<table><tr><th>source</th>{head}</tr><tr><td>benchmark value</td>{bench}</tr>{rows}"
             f"<tr><td><b>linear sum</b></td>{total}</tr></table>")

@@ -126,7 +126,8 @@ _ANALYSIS_KEYS = {"monte_carlo": {"runs", "seed", "percent_is", "dispersions", "
                   "bench": {"variants", "repeat", "quick_stop_time", "scaling", "campaign"}}
 _DISPERSION_KEYS = {"target", "relative", "sigma"}
 _SCATTER_KEYS = {"x", "y", "title", "xlabel", "ylabel", "x_max", "y_max"}
-_SOURCE_KEYS = {"name", "replace", "set", "description"}
+_SOURCE_KEYS = {"name", "replace", "set", "description", "scenario", "extends", "baseline",
+                "breakdown_of"}
 REDUCTIONS = ("max", "min", "mean", "final", "initial", "at", "at_first", "rms")
 FMI_VERSIONS = ("2.0", "3.0")
 
