@@ -29,10 +29,12 @@ def _v(values) -> np.ndarray:
 
 @dataclass(frozen=True)
 class IdealCameraConfig:
-    r_S_B: np.ndarray = field(default_factory=lambda: _v([0.65, 0.3, 0.0]))
-    q_B_S: np.ndarray = field(default_factory=lambda: quat.from_axis_angle([0, 1, 0], np.pi / 2))
-    r_F_T: np.ndarray = field(default_factory=lambda: _v([-0.5, 0.0, 0.0]))
-    q_T_F: np.ndarray = field(default_factory=lambda: quat.from_axis_angle([0, 1, 0], np.pi / 2))
+    # mounting and feature frame: neutral placeholders (S on B, F on T); a
+    # scenario gives the camera instance its [system.cameras] entries
+    r_S_B: np.ndarray = field(default_factory=lambda: _v([0.0, 0.0, 0.0]))
+    q_B_S: np.ndarray = field(default_factory=lambda: quat.IDENTITY.copy())
+    r_F_T: np.ndarray = field(default_factory=lambda: _v([0.0, 0.0, 0.0]))
+    q_T_F: np.ndarray = field(default_factory=lambda: quat.IDENTITY.copy())
     # SC2 ArUco body camera while tracking ("sc2_aruco track" of
     # `proxops bench camera --frames 30 --fit`); other sets: README
     sigma_pos_1m: np.ndarray = field(default_factory=lambda: _v([1.88e-4, 9.4e-5, 2.99e-4]))

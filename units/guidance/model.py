@@ -45,9 +45,11 @@ class GuidanceConfig:
     nominal arm (its kinematics only) and the timeline and CLIK settings."""
 
     arm: Arm
+    # timeline placeholders (a 3 s manoeuvre, no spacecraft's): every scenario
+    # sets its own from [system.timeline]
     t_start_s: float = 0.0
-    t_point_s: float = 12.0
-    t_grasp_s: float = 20.0
+    t_point_s: float = 2.0
+    t_grasp_s: float = 3.0
     capture_duration_s: float = 0.5
     d_pregrasp_m: float = 0.1
     clik_gain_1_s: float = 2.0

@@ -35,7 +35,7 @@ def _parameters() -> list[Param]:
         Param("t_grasp_s", d["t_grasp_s"], unit="s", description="end-effector on the grasping point; gripper closes"),
         Param("capture_duration_s", d["capture_duration_s"], unit="s", min=0.0,
               description="capture phase (gripper closed, still tracking G) before phase B"),
-        Param("phase_b_duration_s", 60.0, unit="s", min=0.0,
+        Param("phase_b_duration_s", 1.0, unit="s", min=0.0,   # placeholder: the scenario's timeline
               description="length of the post-capture stabilisation window (metrics); the references keep holding after it"),
         Param("d_pregrasp_m", d["d_pregrasp_m"], unit="m", min=0.0,
               description="pre-grasp stand-off of E from G along z_G"),

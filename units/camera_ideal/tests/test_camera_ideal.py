@@ -6,8 +6,23 @@ from proxops.units.build import build_unit
 from proxops.units.camera.geometry import Poses
 from proxops.units.camera_ideal.model import IdealCameraConfig, IdealCameraModel
 from proxops.units.common import quaternion as quat
+from proxops.units.common.tests import scenario_data
 from proxops.units.common.tests.fmu_helpers import Driven
 from proxops.units.common.tests.twin_checks import check_fmu_fits_slot
+
+# SC2's body camera and its marker frame, as the scenario mounts them
+_MOUNT = ("r_S_B", "q_B_S", "r_F_T", "q_T_F")
+SC2_BODY = {k: np.asarray(v, float) for k, v in
+            scenario_data.instance_parameters("sc2", "camera_cs", _MOUNT).items()}
+
+
+def _config(**changes) -> IdealCameraConfig:
+    return IdealCameraConfig(**SC2_BODY, **changes)
+
+
+def _mount(driven):
+    for name, value in SC2_BODY.items():
+        driven.set(name, value.tolist())
 
 
 def _poses(x_chaser=-2.5, q_O_T=quat.IDENTITY):
@@ -15,7 +30,7 @@ def _poses(x_chaser=-2.5, q_O_T=quat.IDENTITY):
 
 
 def test_noise_has_the_calibrated_statistics():
-    model = IdealCameraModel(IdealCameraConfig(seed=3))
+    model = IdealCameraModel(_config(seed=3))
     p = _poses()
     r_true, q_true = model.true_feature_pose(p)
     d = np.linalg.norm(r_true)
@@ -33,9 +48,9 @@ def test_noise_has_the_calibrated_statistics():
 
 def test_same_seed_same_numbers_whatever_the_step():
     p = _poses()
-    a = IdealCameraModel(IdealCameraConfig(seed=1))
-    b = IdealCameraModel(IdealCameraConfig(seed=1))
-    c = IdealCameraModel(IdealCameraConfig(seed=2))
+    a = IdealCameraModel(_config(seed=1))
+    b = IdealCameraModel(_config(seed=1))
+    c = IdealCameraModel(_config(seed=2))
     out_a = [a.step(0.2 * k, p, 0.2 * (k + 1)) for k in range(3)]
     out_b = [b.step(0.1 * k, p, 0.1 * (k + 1)) for k in range(5)]
     assert np.array_equal(out_a[2]["r_F_S"], out_b[4]["r_F_S"])  # both: the image of t = 0.4 s
@@ -43,7 +58,7 @@ def test_same_seed_same_numbers_whatever_the_step():
 
 
 def test_no_fix_out_of_view_or_range():
-    model = IdealCameraModel(IdealCameraConfig(max_range_m=5.0, max_view_angle_rad=np.deg2rad(70)))
+    model = IdealCameraModel(_config(max_range_m=5.0, max_view_angle_rad=np.deg2rad(70)))
     assert model.measure(0.0, _poses())["valid"]
     assert not model.measure(0.0, _poses(x_chaser=-7.0))["valid"]  # beyond max range
     assert not model.measure(0.0, _poses(x_chaser=+2.5))["valid"]  # target behind the camera
@@ -64,11 +79,12 @@ def test_fmu_fits_the_camera_slot(fmu):
 def test_fmu_outputs_truth_plus_small_noise(fmu):
     d = Driven(fmu, instance_name="cs_ideal")
     try:
+        _mount(d)
         p = _poses()
         d.initialise(r_B_O=p.r_B_O.tolist(), q_O_B=p.q_O_B.tolist(), r_T_O=[0.0, 0.0, 0.0],
                      q_O_T=[1.0, 0.0, 0.0, 0.0])
         d.step(0.0, 0.2)
-        r_true, q_true = IdealCameraModel(IdealCameraConfig()).true_feature_pose(p)
+        r_true, q_true = IdealCameraModel(_config()).true_feature_pose(p)
         assert d.get("valid") == [True] and d.get("t_image") == [0.0]
         err = np.linalg.norm(np.array(d.get("r_F_S", 3)) - r_true)
         assert 0.0 < err < 0.02
@@ -80,6 +96,7 @@ def test_fmu_outputs_truth_plus_small_noise(fmu):
 def test_fmu_state_rolls_back(fmu):
     d = Driven(fmu, instance_name="as_ideal")
     try:
+        _mount(d)
         d.set("latency", [0.2])
         d.initialise(r_B_O=[-2.5, 0.0, 0.0])
         state = d.slave.getFMUstate()
@@ -97,8 +114,8 @@ def test_fmu_state_rolls_back(fmu):
 
 def test_correlated_errors_keep_their_variance_and_correlate():
     p = _poses()
-    white = IdealCameraModel(IdealCameraConfig(seed=4))
-    slow = IdealCameraModel(IdealCameraConfig(seed=4, corr_time_s=5.0))
+    white = IdealCameraModel(_config(seed=4))
+    slow = IdealCameraModel(_config(seed=4, corr_time_s=5.0))
     r_true, _ = white.true_feature_pose(p)
     e_white = np.array([white.step(0.2 * k, p, 0.2 * k)["r_F_S"] - r_true for k in range(3000)])
     e_slow = np.array([slow.step(0.2 * k, p, 0.2 * k)["r_F_S"] - r_true for k in range(3000)])
