@@ -294,6 +294,17 @@ def cmd_eb(args):
     return campaign_report.error_budget(args.scenario, _campaign_options(args))
 
 
+def cmd_results(args):
+    from .results import write_page
+    unexplained = []
+    page = write_page(Path(args.config), Path(args.out) if args.out else None, unexplained=unexplained)
+    print(f"results page written: {page}")
+    for scenario, kind, metric, source in unexplained:
+        print(f"warning: {scenario} {kind} {metric}{f' ({source})' if source else ''}: beyond 3x of the "
+              f"paper and no [[reasons]] entry in {args.config}", file=sys.stderr)
+    return 1 if unexplained else 0
+
+
 def cmd_diff(args):
     from .diff import main as diff_main
     return diff_main(args)
@@ -390,6 +401,13 @@ def build_parser():
     d.add_argument("a", help="run folder or .mcap file")
     d.add_argument("b", help="run folder or .mcap file")
     d.set_defaults(func=cmd_diff)
+
+    rs = sub.add_parser("results", help="write the results page (docs/results.md) from the run "
+                                        "and campaign folders a results TOML lists")
+    rs.add_argument("config", nargs="?", default="docs/results.toml",
+                    help="the results TOML: inputs, the paper's values, reasons (default %(default)s)")
+    rs.add_argument("--out", default=None, help="the page (default: the TOML's out, docs/results.md)")
+    rs.set_defaults(func=cmd_results)
 
     be = sub.add_parser("bench", help="benchmarks: all, master, scenario NAME, campaign [NAME], or a unit's "
                                       "(entry point proxops.bench)")
