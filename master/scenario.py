@@ -50,6 +50,8 @@ class InstanceSpec:
     map: dict = field(default_factory=dict)  # scenario name -> FMU variable name
     record: list | None = None  # variables to record (None: all outputs)
     tuning: list = field(default_factory=list)  # names of values meant for this unit only
+    # unit name -> the tuning that unit gets when --replace swaps it in
+    replacement_tuning: dict = field(default_factory=dict)
     replaced: bool = False  # swapped by --replace
     replaced_unit: str | None = None  # the unit it replaced: its slot names the signals
     dropped_parameters: list = field(default_factory=list)  # scenario values not applied
@@ -111,7 +113,8 @@ _SCENARIO_KEYS = {"name", "description", "start_time", "stop_time", "ordering", 
                   "seed", "algebraic_loops", "loop_tolerance", "loop_max_iterations",
                   "nan_policy"}
 _INSTANCE_KEYS = {"fmu", "unit", "fmi_version", "step", "parameters", "tuning", "include", "units",
-                  "map", "record", "description", "interface", "integrator", "isolate"}
+                  "map", "record", "description", "interface", "integrator", "isolate",
+                  "replacement_tuning"}
 _RECORD_KEYS = {"interval", "formats", "instances"}
 _METRIC_KEYS = {"name", "signal", "reduce", "event", "after", "at", "window", "from_first", "until_first",
                 "unit", "paper", "summary_key", "type", "description"}
@@ -389,6 +392,10 @@ def _instance(path, name, spec, shared) -> InstanceSpec:
     for key in ("parameters", "tuning", "units", "map"):
         if not isinstance(spec.get(key, {}), dict):
             raise _err(path, f"{where} {key} must be a table {{ name = value }}", instance=name)
+    for unit, values in spec.get("replacement_tuning", {}).items():
+        if not isinstance(values, dict):
+            raise _err(path, f"{where} replacement_tuning.{unit} must be a table {{ name = value }} "
+                             f"(the tuning unit '{unit}' gets when --replace swaps it in)", instance=name)
     for key in ("include", "record"):
         if not isinstance(spec.get(key, []), list):
             raise _err(path, f"{where} {key} must be a list", instance=name)
@@ -413,6 +420,7 @@ def _instance(path, name, spec, shared) -> InstanceSpec:
     params.update(tuning)
     inst.parameters = params
     inst.tuning = sorted(tuning)
+    inst.replacement_tuning = copy.deepcopy(spec.get("replacement_tuning", {}))
     inst.include = list(spec.get("include", []))
     inst.units = dict(spec.get("units", {}))
     inst.map = dict(spec.get("map", {}))
@@ -482,10 +490,14 @@ def apply_overrides(sc: Scenario, sets=(), replaces=(), stop_time=None, maps=(),
         # gains): the replacement keeps its own. `parameters` describe the system
         # (geometry, timings) and stay where the replacement has them (checked
         # when it is opened). --set, applied next, gives any value explicitly.
-        spec.dropped_parameters = list(spec.tuning)
+        # ... unless the scenario gives that unit a tuning of its own for this
+        # instance (replacement_tuning.<unit>): it gets exactly that
+        own = spec.replacement_tuning.get(spec.unit, {}) if spec.unit else {}
+        spec.dropped_parameters = [key for key in spec.tuning if key not in own]
         for key in spec.tuning:
             spec.parameters.pop(key, None)
-        spec.tuning = []
+        spec.parameters.update(copy.deepcopy(own))
+        spec.tuning = sorted(own)
         spec.replaced = True
     for item in sets:
         if "=" not in item or "." not in item.split("=", 1)[0]:

@@ -105,7 +105,15 @@ class System:
     # -- opening ------------------------------------------------------------
     def _open_instances(self):
         sc = self.scenario
+        known = None
         for name, spec in sc.instances.items():
+            for unit in spec.replacement_tuning:
+                known = known if known is not None else {u["name"] for u in catalog.all_units()}
+                if unit not in known:
+                    raise ScenarioError(f"replacement_tuning names unit '{unit}', which no "
+                                        "catalog has", file=sc.path, instance=name,
+                                        variable=f"replacement_tuning.{unit}",
+                                        hint=f"known units: {', '.join(sorted(known))}")
             if spec.unit:
                 path = catalog.fmu_for_unit(spec.unit, spec.fmi_version)
             else:
@@ -160,6 +168,10 @@ class System:
                 raise ScenarioError("parameter/start value for a variable the FMU does not have",
                                     file=self.scenario.path, instance=name, variable=ref,
                                     hint=_suggest(fmu_ref, fmu))
+            if ref in spec.tuning:  # written for this very unit: a typo, not a mismatch
+                raise ScenarioError(f"replacement_tuning.{spec.unit} value for a variable the "
+                                    "unit does not have", file=self.scenario.path,
+                                    instance=name, variable=ref, hint=_suggest(fmu_ref, fmu))
             missing.append(ref)  # a replacement without this value keeps its own default
             del spec.parameters[ref]
         if spec.dropped_parameters or missing:

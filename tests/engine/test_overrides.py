@@ -154,6 +154,52 @@ def test_replace_keeps_parameters_and_drops_tuning(tmp_path, demo_fmus, scenario
     assert y_b == pytest.approx(2.0 * y_a)
 
 
+
+def test_replace_gives_the_unit_swapped_in_its_replacement_tuning(tmp_path, demo_fmus, scenario_file):
+    """`replacement_tuning.<unit>` is the tuning that unit gets when --replace swaps
+    it in (the scenario's data for it, not the unit's defaults); the unit the
+    scenario names never gets it, and another replacement does not either."""
+    inst = _base(demo_fmus)
+    inst["a"] = {"unit": "demo_decay", "step": 0.1, "parameters": {"k": 1.0}}
+    inst["b"] = {"fmu": str(demo_fmus("gain", "2.0")), "step": 0.1, "tuning": {"k": 5.0},
+                 "replacement_tuning": {"demo_gain": {"k": 3.0}}}
+    path = scenario_file(inst, ["a.y -> b.u"], stop_time=0.5, record="formats = ['csv']")
+    ratios = {}
+    for tag, replaces in (("named", []), ("demo_gain", ["b=demo_gain"]),
+                          ("other fmu", [f"b={demo_fmus('gain', '3.0')}"])):
+        out = tmp_path / tag.replace(" ", "_")
+        run_scenario(path, out_dir=out, overrides={"replaces": replaces})
+        ratios[tag] = _last(out / "b.csv", "y")[0] / _last(out / "a.csv", "y")[0]
+    assert ratios == pytest.approx({"named": 5.0, "demo_gain": 3.0, "other fmu": 1.0}, rel=1e-12)
+
+
+def test_replacement_tuning_must_be_tables_of_values(tmp_path, demo_fmus, scenario_file):
+    inst = _base(demo_fmus)
+    inst["b"]["replacement_tuning"] = {"demo_gain": 3.0}
+    path = scenario_file(inst, ["a.y -> b.u"], stop_time=0.5)
+    with pytest.raises(ProxopsError, match="replacement_tuning.demo_gain must be a table"):
+        run_scenario(path, out_dir=tmp_path / "o")
+
+
+@pytest.mark.parametrize("table, variable", [
+    ({"demo_gain": {"kk": 3.0}}, "kk"),                    # a key the unit does not have
+    ({"demo_gian": {"k": 3.0}}, "replacement_tuning.demo_gian"),  # a unit no catalog has
+])
+def test_a_typo_in_replacement_tuning_is_one_line_naming_file_instance_variable(
+        tmp_path, demo_fmus, scenario_file, capsys, table, variable):
+    """Values written for the unit swapped in are never dropped quietly (a value the
+    scenario gives for the system is, with a warning, when the replacement lacks it)."""
+    inst = _base(demo_fmus)
+    inst["b"]["replacement_tuning"] = table
+    path = scenario_file(inst, ["a.y -> b.u"], stop_time=0.5)
+    rc = cli.main(["run", str(path), "--out", str(tmp_path / "o"), "--quiet",
+                   "--replace", "b=demo_gain"])
+    err = capsys.readouterr().err.strip()
+    assert rc != 0 and len(err.splitlines()) == 1, err
+    assert str(path) in err and "instance 'b'" in err and f"variable '{variable}'" in err
+    assert "Traceback" not in err
+
+
 STRING_SLAVE = '''
 from pythonfmu import Fmi2Causality, Fmi2Slave, String
 

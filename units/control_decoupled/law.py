@@ -59,7 +59,10 @@ STATE = [("post_capture", 1, "1")]
 # scenario's: a law swapped into the control slot gets the system's values it
 # has a parameter for (scenarios/base/capture.toml, [instance.control]); their
 # start values are placeholders, not a spacecraft (unit mass and inertias, 1 m
-# segments, identity mount), so that the FMU runs standalone.
+# segments, identity mount, unit gains), so that the FMU runs standalone. Its
+# gains and constant joint inertias for a spacecraft are the scenario's too:
+# [instance.control] replacement_tuning.control_decoupled, what `--replace
+# control=control_decoupled` gives it.
 PARAMETERS = [
     ("m_C_kg", 1, "kg", [1.0], "nominal bus mass (system.chaser.m_kg)"),
     ("I_C_C", 6, "kg.m2", [1.0, 1.0, 1.0, 0.0, 0.0, 0.0],
@@ -67,25 +70,22 @@ PARAMETERS = [
     ("arm_lengths_m", 5, "m", [1.0] * 5, "li, l1, l2, lf, lo (system.arm.lengths_m)"),
     ("r_A0_C", 3, "m", [0.0, 0.0, 0.0], "arm mount point in C (system.arm.r_A0_C)"),
     ("q_C_A0", 4, "1", [1.0, 0.0, 0.0, 0.0], "arm mount attitude (system.arm.q_C_A0)"),
-    ("kp_pos", 3, "1/s2", [0.05, 0.05, 0.05], "bus position stiffness per unit mass"),
-    ("kd_pos", 3, "1/s", [0.24, 0.24, 0.24], "bus position damping per unit mass"),
-    ("kp_att", 3, "1/s2", [0.04, 0.04, 0.04], "bus attitude stiffness per unit inertia"),
-    ("kd_att", 3, "1/s", [0.33, 0.33, 0.33], "bus attitude damping per unit inertia"),
+    ("kp_pos", 3, "1/s2", [1.0, 1.0, 1.0], "bus position stiffness per unit mass"),
+    ("kd_pos", 3, "1/s", [2.0, 2.0, 2.0], "bus position damping per unit mass"),
+    ("kp_att", 3, "1/s2", [1.0, 1.0, 1.0], "bus attitude stiffness per unit inertia"),
+    ("kd_att", 3, "1/s", [2.0, 2.0, 2.0], "bus attitude damping per unit inertia"),
     # The constant joint inertias are derived from a spacecraft at its start pose
-    # (the tests compute them from a scenario: units/common/tests/scenario_data.py);
-    # the start values are SC2's, so that `--replace control=control_decoupled`
-    # in an SC2 scenario works without them (a replacement gets no tuning).
-    ("joint_inertia", 7, "kg.m2", [2.219, 4.164, 1.606, 4.856, 0.1849, 0.1971, 0.0025],
-     "constant nominal joint inertias scaling the joint PD (free base eliminated, start pose; start: SC2)"),
-    ("kp_joint_A", 7, "1/s2", [1.94, 1.93, 1.93, 1.94, 2.66, 2.12, 39.0],
-     "phase A joint stiffness per unit inertia (Table 6 values reused)"),
-    ("kd_joint_A", 7, "1/s", [2.15, 2.20, 2.21, 2.29, 3.32, 2.60, 7.58],
-     "phase A joint damping per unit inertia (Table 6 values reused)"),
+    # (the tests compute them from a scenario, units/common/tests/scenario_data.py,
+    # and check the scenario's values against that)
+    ("joint_inertia", 7, "kg.m2", [1.0] * 7,
+     "constant nominal joint inertias scaling the joint PD (free base eliminated, start pose)"),
+    ("kp_joint_A", 7, "1/s2", [1.0] * 7, "phase A joint stiffness per unit inertia"),
+    ("kd_joint_A", 7, "1/s", [2.0] * 7, "phase A joint damping per unit inertia"),
     ("ik_damping", 1, "1", [0.01], "damped-least-squares regularisation of the IK step"),
     ("kp_att_B", 3, "1/s2", [0.0, 0.0, 0.0], "phase B bus attitude stiffness per unit inertia"),
     ("kd_att_B", 3, "1/s", [0.02, 0.02, 0.04], "phase B bus rate damping per unit inertia"),
-    ("joint_inertia_B", 7, "kg.m2", [46.24, 65.41, 59.16, 119.2, 48.0, 42.03, 44.94],
-     "constant nominal joint inertias post-capture (the stack, free base eliminated, start pose; start: SC2)"),
+    ("joint_inertia_B", 7, "kg.m2", [1.0] * 7,
+     "constant nominal joint inertias post-capture (the stack, free base eliminated, start pose)"),
     # Table 9's gains, made for the combined law, destabilise this one (the
     # stack's joint coupling it ignores). Tuned by hand on the SC2 scenario
     # (C plant with slosh and flexible panels, ideal twins): kp 0.1 1/s2 and

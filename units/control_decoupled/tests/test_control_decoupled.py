@@ -44,6 +44,33 @@ def test_validates_and_fits_the_control_slot(fmu):
             assert v.unit == port.unit, port.name
 
 
+@pytest.mark.parametrize("name", ["sc1", "sc2"])
+def test_the_scenario_gives_it_its_tuning_when_it_replaces_the_control_law(name):
+    """`--replace control=control_decoupled` gives the law the scenario's
+    replacement_tuning.control_decoupled: the combined law's phase-A gains exactly,
+    and joint inertias that are the nominal model's base-eliminated diagonal at
+    the start pose to the 4 significant digits written (computed here
+    independently, decoupled_parameters); the combined law's own tuning never."""
+    from proxops.master.scenario import apply_overrides, load
+    from proxops.units.common.tests.scenario_data import FILES, SCENARIOS, instance_values
+    from proxops.units.control_decoupled import law
+
+    sc = load(SCENARIOS / FILES[name])
+    # the combined law (not replaced) gets its own values, none of the replacement's
+    assert sc.instances["control"].parameters == instance_values(name, "control")
+    assert "joint_inertia" not in sc.instances["control"].parameters
+    apply_overrides(sc, replaces=["control=control_decoupled"])
+    given = sc.instances["control"].parameters
+    names = {row[0] for row in law.PARAMETERS}
+    expected = decoupled_parameters(name)
+    assert set(sc.instances["control"].tuning) <= names
+    assert not {"kp_pos_A", "kp_joint_B", "thr_torque_on_Nm"} & set(given)
+    for key in ("kp_pos", "kd_pos", "kp_att", "kd_att", "kp_joint_A", "kd_joint_A"):
+        assert given[key] == expected[key], key
+    for key in ("joint_inertia", "joint_inertia_B"):
+        assert np.allclose(given[key], expected[key], rtol=5e-4, atol=0), (key, given[key])
+
+
 def test_lacks_exactly_the_optional_inputs_it_does_not_read(fmu):
     """A law without an optional input is wired without it: this one has no
     target or grasp-point estimates, no joint acceleration reference, no wheel
