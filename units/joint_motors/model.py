@@ -16,6 +16,17 @@ result does not depend on the communication step; the output is the torque avera
 over the step, which is the impulse the plant (holding its inputs) must receive.
 Rotor inertia, gear friction and compliance are left out: the plant's harmonic
 drives (drive_model = 1, units/plant/src/drives.c) own the mechanics.
+
+Position loop (``position_loop``, off by default): around the current loop, a PID
+on the motor-side angle and rate (joint side, q_motor and qd_motor of the plant:
+the drive's own motor encoder) against the guidance's joint references, added to
+the controller's torque command, which becomes its feed-forward:
+  tau_ref = tau_cmd + kp (q_ref - q_motor) + kd (qd_ref - qd_motor) + ki integral(q_ref - q_motor)
+It is sampled once per communication step (the plant gives the motor's states at
+that rate), and its integral is what carries the gear friction the feed-forward
+alone leaves as a steady error (README.md: structure, gains, their derivation).
+While ``ref_valid`` is false (no reference yet) the loop is off and its integral
+held at zero.
 """
 from __future__ import annotations
 
@@ -49,13 +60,19 @@ class MotorParams:
     # a delayed ~20 N m/(rad/s) damper, and on the light wrist link (~0.01 kg m2) the
     # co-simulation loop diverges by x(-20) per step.
     emf_feedforward: bool = True
+    # position/rate loop around the current loop (module docstring, README.md)
+    position_loop: bool = False
+    kp_pos_Nm_rad: float = 0.0
+    kd_pos_Nm_s_rad: float = 0.0
+    ki_pos_Nm_rad_s: float = 0.0
 
     def check(self) -> None:
         for name in ("resistance_ohm", "inductance_H", "torque_constant_Nm_A", "gear_ratio", "bus_voltage_V",
                      "torque_max_Nm", "loop_rate_Hz"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"joint motor parameter {name} must be positive, got {getattr(self, name)!r}")
-        for name in ("back_emf_V_s_rad", "kp_V_A", "ki_V_As", "kd_V_s_A"):
+        for name in ("back_emf_V_s_rad", "kp_V_A", "ki_V_As", "kd_V_s_A", "kp_pos_Nm_rad",
+                     "kd_pos_Nm_s_rad", "ki_pos_Nm_rad_s"):
             if getattr(self, name) < 0:
                 raise ValueError(f"joint motor parameter {name} must be >= 0, got {getattr(self, name)!r}")
         if self.compute_delay_ticks not in (0, 1):
@@ -76,6 +93,7 @@ class JointMotorDrives:
         self.clock = TickClock(self.period_s, t0_s)
         self.tau_e_s = p.inductance_H / p.resistance_ohm
         self._decays: dict[float, float] = {}
+        self.position_integral_rad_s = np.zeros(N_JOINTS)
 
     def _pid_tick(self, current_ref_A: np.ndarray, emf_V: np.ndarray, rails_V=None) -> None:
         """One current-loop sample; ``rails_V`` = (low, high) PID output limits,
@@ -125,16 +143,42 @@ class JointMotorDrives:
             decay = self._decays[span_s] = np.exp(-span_s / self.tau_e_s)
         return decay
 
-    def step(self, t_s: float, dt_s: float, tau_q_cmd, qd) -> dict:
+    def _position_loop_torque(self, dt_s, tau_cmd, q_motor, qd_motor, q_ref, qd_ref, ref_valid):
+        """The loop's torque over this step, added to the feed-forward tau_cmd.
+        Anti-windup: the integral stands still while the total is at the torque
+        limit in the direction the error pushes."""
+        p = self.p
+        if not (p.position_loop and ref_valid):
+            self.position_integral_rad_s[:] = 0.0
+            return np.zeros(N_JOINTS)
+        error = q_ref - q_motor
+        pd = p.kp_pos_Nm_rad * error + p.kd_pos_Nm_s_rad * (qd_ref - qd_motor)
+        integral_try = self.position_integral_rad_s + error * dt_s
+        total = tau_cmd + pd + p.ki_pos_Nm_rad_s * integral_try
+        pinned = (np.abs(total) > p.torque_max_Nm) & (np.sign(error) == np.sign(total))
+        self.position_integral_rad_s = np.where(pinned, self.position_integral_rad_s, integral_try)
+        return pd + p.ki_pos_Nm_rad_s * self.position_integral_rad_s
+
+    def step(self, t_s: float, dt_s: float, tau_q_cmd, qd, q_motor=None, q_ref=None, qd_ref=None,
+             ref_valid: bool = True) -> dict:
+        """One communication step. ``qd`` is the motor's rate (joint side, back-EMF
+        and the position loop's rate); ``q_motor``, ``q_ref``, ``qd_ref`` are read
+        only with ``position_loop`` on."""
         if dt_s <= 0:
             raise ValueError(f"communication step must be positive, got {dt_s} s")
         tau_cmd = np.asarray(tau_q_cmd, dtype=float)
         qd = np.asarray(qd, dtype=float)
-        for name, v in (("tau_q_cmd", tau_cmd), ("qd", qd)):
+        inputs = [("tau_q_cmd", tau_cmd), ("qd", qd)]
+        if self.p.position_loop:
+            q_motor, q_ref, qd_ref = (np.asarray(v, dtype=float) for v in (q_motor, q_ref, qd_ref))
+            inputs += [("q_motor", q_motor), ("q_ref", q_ref), ("qd_ref", qd_ref)]
+        for name, v in inputs:
             if v.shape != (N_JOINTS,) or not np.all(np.isfinite(v)):
                 raise ValueError(f"{name} must be {N_JOINTS} finite values, got {v!r}")
         tau_max = self.p.torque_max_Nm
-        current_ref = np.clip(tau_cmd, -tau_max, tau_max) / self.torque_per_amp
+        tau_ref = tau_cmd + self._position_loop_torque(dt_s, tau_cmd, q_motor, qd, q_ref, qd_ref,
+                                                       bool(ref_valid))
+        current_ref = np.clip(tau_ref, -tau_max, tau_max) / self.torque_per_amp
         emf = self.p.back_emf_V_s_rad * self.p.gear_ratio * qd
         charge = np.zeros(N_JOINTS)
         rails = self._rails(emf)

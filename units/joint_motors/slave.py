@@ -21,6 +21,12 @@ class JointMotorsSlave(UnitSlave):
               description="loop periods between sampling the current and applying the voltage"),
         Param("emf_feedforward", True, type="Boolean",
               description="add the back-EMF ke N qd to the PID voltage (rate from the qd input)"),
+        Param("position_loop", False, type="Boolean",
+              description="close a PID on q_motor/qd input against q_ref/qd_ref around the current loop, "
+                          "tau_q_cmd its feed-forward (README.md)"),
+        Param("kp_pos_Nm_rad", 0.0, unit="N.m/rad", min=0.0, description="position loop: proportional gain"),
+        Param("kd_pos_Nm_s_rad", 0.0, unit="N.m.s/rad", min=0.0, description="position loop: rate gain"),
+        Param("ki_pos_Nm_rad_s", 0.0, unit="N.m/rad.s", min=0.0, description="position loop: integral gain"),
     ]
     extra_outputs = [
         Port("motor_current", causality="output", type="Real", size=7, unit="A",
@@ -34,7 +40,9 @@ class JointMotorsSlave(UnitSlave):
             gear_ratio=p.gear_ratio, bus_voltage_V=p.bus_voltage_V, torque_max_Nm=p.torque_max_Nm,
             loop_rate_Hz=p.loop_rate_Hz, kp_V_A=p.kp_V_A, ki_V_As=p.ki_V_As, kd_V_s_A=p.kd_V_s_A,
             compute_delay_ticks=p.compute_delay_ticks,
-            emf_feedforward=bool(p.emf_feedforward))
+            emf_feedforward=bool(p.emf_feedforward), position_loop=bool(p.position_loop),
+            kp_pos_Nm_rad=p.kp_pos_Nm_rad, kd_pos_Nm_s_rad=p.kd_pos_Nm_s_rad,
+            ki_pos_Nm_rad_s=p.ki_pos_Nm_rad_s)
         JointMotorDrives(self.params)  # checks the parameters now
 
     def initial(self, t, u):
@@ -42,5 +50,6 @@ class JointMotorsSlave(UnitSlave):
         return {**self.model.idle_outputs(), "motor_current": self.model.current_A}
 
     def step(self, t, dt, u):
-        out = self.model.step(t, dt, u["tau_q_cmd"], u["qd"])
+        out = self.model.step(t, dt, u["tau_q_cmd"], u["qd"], u["q_motor"], u["q_ref"], u["qd_ref"],
+                              u["ref_valid"])
         return {**out, "motor_current": self.model.current_A}
