@@ -17,16 +17,24 @@ class EncodersSlave(UnitSlave):
         Param("rate_filter_tau_s", 0.0, unit="s", min=0.0,
               description="time constant of a first-order low-pass on the differenced rate (0: none)"),
         Param("seed", 0, type="Integer", description="seed of the random bias and jitter"),
+        Param("motor_side", False, type="Boolean",
+              description="false: on the joint output, reads q; true: on the motor shaft, reads q_motor "
+                          "(counts, jitter and bias per motor revolution)"),
+        Param("gear_ratio", 1.0, unit="1", min=1e-9, description="motor turns per joint turn (motor side)"),
     ]
 
     def setup(self, p):
         self.model = JointEncoders(EncoderParams(counts_per_rev=p.counts_per_rev, bias_rad=tuple(p.bias_rad),
                                                  bias_sigma_rad=p.bias_sigma_rad, noise_sigma_rad=p.noise_sigma_rad,
                                                  rate_filter_tau_s=p.rate_filter_tau_s,
-                                                 seed=p.seed))
+                                                 seed=p.seed, motor_side=bool(p.motor_side),
+                                                 gear_ratio=p.gear_ratio))
+
+    def _angle(self, u):
+        return u["q_motor"] if self.model.p.motor_side else u["q"]
 
     def initial(self, t, u):
-        return self.model.initial(u["q"])
+        return self.model.initial(self._angle(u))
 
     def step(self, t, dt, u):
-        return self.model.step(t, dt, u["q"])
+        return self.model.step(t, dt, self._angle(u))
