@@ -110,7 +110,10 @@ def _fmt(value) -> str:
     return repr(float(value))
 
 
-def monte_carlo_runs(sc, n_runs: int, seed: int, out: Path) -> list[RunSpec]:
+def monte_carlo_runs(sc, n_runs: int, seed: int, out: Path, sets=(), replaces=()) -> list[RunSpec]:
+    """Run k's draws from SeedSequence([seed, k]); ``sets``/``replaces`` (the
+    campaign's own --set/--replace, already applied to ``sc``, so that a dispersion
+    draws about a value --set gave) go to every run, before its draws."""
     mc = sc.extra.get("analysis", {}).get("monte_carlo", {})
     dispersions = mc.get("dispersions", [])
     three_sigma = mc.get("percent_is", "3sigma") == "3sigma"
@@ -135,8 +138,9 @@ def monte_carlo_runs(sc, n_runs: int, seed: int, out: Path) -> list[RunSpec]:
                 current = draw
             values[key] = current
         run_seed = int(ss.generate_state(1)[0] & 0x7FFFFFFF)
-        sets = [f"{i}.{b}={_fmt(v)}" for (i, b), v in values.items()]
-        runs.append(RunSpec(k, f"run_{k:04d}", {"sets": sets, "replaces": [], "seed": run_seed},
+        draws = [f"{i}.{b}={_fmt(v)}" for (i, b), v in values.items()]
+        runs.append(RunSpec(k, f"run_{k:04d}", {"sets": [*sets, *draws], "replaces": list(replaces),
+                                                "seed": run_seed},
                             str(out / "runs" / f"run_{k:04d}")))
     return runs
 

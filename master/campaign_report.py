@@ -61,16 +61,19 @@ class CampaignOptions:
 
 
 def monte_carlo(scenario, options: CampaignOptions = CampaignOptions(), runs: int | None = None,
-                seed: int | None = None, only=None) -> int:
+                seed: int | None = None, only=None, sets=(), replaces=()) -> int:
     """A Monte Carlo campaign of ``scenario`` (a path or name): ``runs`` and ``seed``
     default to the scenario's ``[analysis.monte_carlo]``; ``only`` reruns those run
-    indices of an existing campaign. Returns the exit code."""
+    indices of an existing campaign; ``sets``/``replaces`` (--set/--replace) change
+    every run, as for one run (e.g. another law in the control slot, the same
+    draws). Returns the exit code."""
     if runs is not None and runs < 1:
         raise campaign.CampaignError(f"--runs must be >= 1, got {runs}")
     if seed is not None and seed < 0:
         raise campaign.CampaignError(f"--seed must be >= 0, got {seed}")
     path = find_scenario(scenario)
     sc = scenario_mod.load(path)
+    scenario_mod.apply_overrides(sc, sets=sets, replaces=replaces)   # bad ones: one line, before any run
     mc = sc.extra.get("analysis", {}).get("monte_carlo", {})
     n_runs = runs or int(mc.get("runs", 100))
     seed = seed if seed is not None else int(mc.get("seed", sc.seed))
@@ -82,8 +85,9 @@ def monte_carlo(scenario, options: CampaignOptions = CampaignOptions(), runs: in
     try:
         wanted = campaign.manifest("monte_carlo", sc, path, seed=seed, runs=n_runs,
                                    stop_time=options.stop_time, dispersions=mc.get("dispersions", []),
-                                   percent_is=mc.get("percent_is", "3sigma"))
-        specs = campaign.monte_carlo_runs(sc, n_runs, seed, out)
+                                   percent_is=mc.get("percent_is", "3sigma"),
+                                   sets=list(sets), replaces=list(replaces))
+        specs = campaign.monte_carlo_runs(sc, n_runs, seed, out, sets, replaces)
         campaign.check_manifest(out, wanted, resuming=options.resume or bool(only))
         if only:
             specs = [s for s in specs if s.index in set(only)]
@@ -100,7 +104,8 @@ def monte_carlo(scenario, options: CampaignOptions = CampaignOptions(), runs: in
         doc = {"scenario": sc.name, "runs": n_runs, "seed": seed,
                "succeeded": n_runs - len(failures), "failed": failures, "metrics": stats,
                "dispersions": mc.get("dispersions", []), "percent_is": mc.get("percent_is", "3sigma"),
-               "stop_time_s": options.stop_time, "code_version": wanted["code_version"]}
+               "stop_time_s": options.stop_time, "code_version": wanted["code_version"],
+               "sets": list(sets), "replaces": list(replaces)}
         campaign._atomic_json(out / "campaign.json", doc)
         plots = _histograms(results, out / "plots")
         plots += _scatters(results, mc.get("scatter", []), out / "plots")

@@ -286,7 +286,8 @@ def _campaign_options(args):
 def cmd_mc(args):
     from . import campaign_report
     return campaign_report.monte_carlo(args.scenario, _campaign_options(args), runs=args.runs,
-                                       seed=args.seed, only=args.only)
+                                       seed=args.seed, only=args.only, sets=args.sets,
+                                       replaces=args.replaces)
 
 
 def cmd_eb(args):
@@ -391,6 +392,11 @@ def build_parser():
     mc.add_argument("--seed", type=int, default=None, help="campaign seed (default: the scenario's)")
     mc.add_argument("--only", type=int, action="append", default=None, metavar="K",
                     help="(re)run only run K (repeatable): reproduces it exactly")
+    mc.add_argument("--set", dest="sets", action="append", default=[], metavar="INST.VAR=VALUE",
+                    help="set a value in every run (before its draws; repeatable)")
+    mc.add_argument("--replace", dest="replaces", action="append", default=[], metavar="INST=UNIT",
+                    help="another unit or FMU in a slot of every run, e.g. control=control_decoupled "
+                         "(repeatable)")
     mc.set_defaults(func=cmd_mc)
 
     eb = sub.add_parser("eb", help="error budget: benchmark run, then one run per error source")
