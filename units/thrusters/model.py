@@ -198,8 +198,17 @@ class PWPFParams:
 
 
 class PWPFModulator:
-    """Vectorised PWPF: filter f' = (Km (r - y) - f) / Tm, y = Schmitt(f), sampled at
-    the internal tick with the exact zero-order-hold discretisation of the filter."""
+    """PWPF: filter f' = (Km (r - y) - f) / Tm, y = Schmitt(f), sampled at the
+    internal tick with the exact zero-order-hold discretisation of the filter.
+
+    The state is kept per thruster in Python floats and a step runs one thruster
+    at a time through its ticks (`commands`): the thrusters are independent given
+    their demands, and 24 thrusters x 10 ticks of scalar arithmetic cost less
+    than the ~10 numpy calls per tick a vectorised update needs on arrays this
+    small (a firing step: 436 -> 152 us, README "Cost"). Python floats are IEEE
+    doubles and the operations are the vectorised update's, in its order, so
+    the results are the same bit for bit.
+    """
 
     def __init__(self, params: PWPFParams, n: int, tick_s: float):
         params.check()
@@ -209,39 +218,47 @@ class PWPFModulator:
         self._input_gain = (1.0 - self.decay) * params.gain
         self._min_on_s = params.min_on_time_s - 1e-12
         self.tick_s = tick_s
-        self.f = np.zeros(n)
-        self.on = np.zeros(n, dtype=bool)
-        self.on_time_s = np.zeros(n)
+        self.f = [0.0] * n
+        self.on = [False] * n
+        self.on_time_s = [0.0] * n
 
-    def tick(self, r: np.ndarray) -> np.ndarray:
-        """One modulator sample for demands r in [0, 1]; returns the valve commands."""
-        # In place, with the fewest numpy calls: this runs 24 thrusters x 1000
-        # ticks per simulated second, where per-call overhead dominates. The
-        # arithmetic is the same as f = decay f + (1 - decay) Km (r - y).
-        f, on, on_time = self.f, self.on, self.on_time_s
-        f *= self.decay
-        f += self._input_gain * (r - on)
-        switch_on = (f >= self.p.u_on) & ~on
-        switch_off = (f <= self.p.u_off) & on & (on_time >= self._min_on_s)
-        on |= switch_on
-        on &= ~switch_off
-        on_time[switch_on] = 0.0
-        # time the command has been on at the end of this tick's interval
-        on_time += self.tick_s
-        on_time[~on] = 0.0
-        return on.copy()
+    def commands(self, i: int, r: float, n_ticks: int) -> list[bool]:
+        """Thruster i through n_ticks samples at demand r in [0, 1]: the valve
+        command after each (f = decay f + (1 - decay) Km (r - y) per sample)."""
+        decay, u_on, u_off, min_on_s, tick_s = (self.decay, self.p.u_on, self.p.u_off,
+                                                self._min_on_s, self.tick_s)
+        drive_off, drive_on = self._input_gain * (r - 0.0), self._input_gain * (r - 1.0)
+        f, on, on_time = self.f[i], self.on[i], self.on_time_s[i]
+        out = []
+        for _ in range(n_ticks):
+            f = f * decay + (drive_on if on else drive_off)
+            if on:
+                on = not (f <= u_off and on_time >= min_on_s)
+            elif f >= u_on:
+                on, on_time = True, 0.0
+            # time the command has been on at the end of this tick's interval
+            on_time = on_time + tick_s if on else 0.0
+            out.append(on)
+        self.f[i], self.on[i], self.on_time_s[i] = f, on, on_time
+        return out
 
-    def at_rest(self, r: np.ndarray) -> bool:
-        """No demand and every command off: then a tick cannot switch anything
-        on (the filter only decays, and |f| < u_on after a switch-off)."""
-        return not r.any() and not self.on.any()
+    def at_rest(self, i: int, r: float) -> bool:
+        """No demand and the command off: then no tick can switch thruster i on
+        (its filter only decays, and f < u_on while it is off)."""
+        return r == 0.0 and not self.on[i]
 
-    def tick_at_rest(self) -> None:
-        """tick(zeros) while at_rest: the same filter arithmetic (f decay f +
-        0.0), without the switching logic, whose outcome is known (all off, on
-        times zero). Post-capture the thrusters idle for most of the run."""
-        self.f *= self.decay
-        self.f += 0.0
+    def decay_at_rest(self, i: int, n_ticks: int) -> None:
+        """commands(i, 0.0, n_ticks) while at_rest: the same filter arithmetic
+        (f = decay f + 0.0), without the switching logic, whose outcome is known
+        (off). Post-capture the thrusters idle for most of the run."""
+        decay, f = self.decay, self.f[i]
+        for _ in range(n_ticks):
+            f = f * decay + 0.0
+        self.f[i] = f
+
+    def tick(self, r) -> np.ndarray:
+        """One sample of every thruster for demands r; returns the valve commands."""
+        return np.array([self.commands(i, float(ri), 1)[0] for i, ri in enumerate(r)])
 
 
 class ValveBank:
@@ -256,28 +273,34 @@ class ValveBank:
     def __init__(self, n: int, open_delay_ticks: int, close_delay_ticks: int):
         self.n_open, self.n_close = int(open_delay_ticks), int(close_delay_ticks)
         self.depth = max(self.n_open, self.n_close) + 1
-        # ring buffer of past commands: row newest is the latest, row
-        # (newest + k) % depth the one k ticks older (no array shifting per tick)
-        self.history = np.zeros((self.depth, n), dtype=bool)
-        self.newest = 0
-        self.open = np.zeros(n, dtype=bool)
+        self._mask = (1 << self.depth) - 1
+        # per valve, an integer whose bit k is the command of k ticks ago: a tick
+        # is a shift, the two delayed commands one mask
+        self._delayed = (1 << self.n_open) | (1 << self.n_close)
+        self.history = [0] * n
+        self.open = [False] * n
 
-    @property
-    def closed_and_idle(self) -> bool:
-        """Every valve closed and no command in the delay line."""
-        return not self.history.any()
+    def closed_and_idle(self, i: int) -> bool:
+        """Valve i closed and no command in its delay line."""
+        return self.history[i] == 0
 
-    def tick_idle(self) -> None:
-        """tick(all off) while closed_and_idle: nothing changes but the ring position."""
-        self.newest = (self.newest - 1) % self.depth
+    def states(self, i: int, commands) -> list[bool]:
+        """Valve i through one tick per command: whether it is open after each."""
+        mask, delayed = self._mask, self._delayed
+        # open when either delayed command is on (n_close >= n_open), else both
+        needed = 1 if self.n_close >= self.n_open else delayed
+        history, is_open = self.history[i], self.open[i]
+        out = []
+        for command in commands:
+            history = ((history << 1) | command) & mask
+            is_open = (history & delayed) >= needed
+            out.append(is_open)
+        self.history[i], self.open[i] = history, is_open
+        return out
 
-    def tick(self, command: np.ndarray) -> np.ndarray:
-        self.newest = (self.newest - 1) % self.depth
-        self.history[self.newest] = command
-        a = self.history[(self.newest + self.n_open) % self.depth]
-        b = self.history[(self.newest + self.n_close) % self.depth]
-        self.open = (a | b) if self.n_close >= self.n_open else (a & b)
-        return self.open
+    def tick(self, command) -> np.ndarray:
+        """One tick of every valve; returns which are open."""
+        return np.array([self.states(i, [bool(c)])[0] for i, c in enumerate(command)])
 
 
 @dataclass
@@ -320,6 +343,7 @@ class ThrusterAssembly:
         self.force_vectors_C[failed] = 0.0  # stuck closed: its valve still cycles, nothing comes out
         arms = self.positions_C - self.r_com_C
         self.torque_vectors_C = np.cross(arms, self.force_vectors_C)
+        self.thrust_magnitudes_N = np.linalg.norm(self.force_vectors_C, axis=1)
         self.modulator = PWPFModulator(p.pwpf, N_THRUSTERS, p.tick_s)
         self.valves = ValveBank(N_THRUSTERS, round(p.open_delay_s / p.tick_s), round(p.close_delay_s / p.tick_s))
         self.clock = TickClock(p.tick_s, t0_s)  # modulator samples at t0 + k tick
@@ -351,38 +375,44 @@ class ThrusterAssembly:
         if dt_s <= 0:
             raise ValueError(f"communication step must be positive, got {dt_s} s")
         self.command(F_cmd_C, tau_cmd_C)
-        demand = self.levels_N / self.p.thrust_N
-        open_time = np.zeros(N_THRUSTERS)
-        if self.modulator.at_rest(demand) and self.valves.closed_and_idle:
-            # idle (no demand, nothing firing or in the valve delay line): the
-            # ticks cannot open a valve, so only the filter decay is computed
-            # (same arithmetic); the open time stays zero
-            for _, tick in self.clock.advance(t_s + dt_s):
-                if tick:
-                    self.modulator.tick_at_rest()
-                    self.valves.tick_idle()
-            return self._outputs(open_time, dt_s)
-        for span, tick in self.clock.advance(t_s + dt_s):
-            if tick:
-                self.valves.tick(self.modulator.tick(demand))
-            open_time += span * self.valves.open
+        spans = list(self.clock.advance(t_s + dt_s))
+        n_ticks = sum(tick for _, tick in spans)
+        demand = (self.levels_N / self.p.thrust_N).tolist()
+        open_time = np.array([self._open_time(i, r, spans, n_ticks) for i, r in enumerate(demand)])
         return self._outputs(open_time, dt_s)
+
+    def _open_time(self, i: int, r: float, spans, n_ticks: int) -> float:
+        """Thruster i at demand r through this step's ticks: the time (s) its
+        valve is open, summed span by span in time order."""
+        if self.modulator.at_rest(i, r) and self.valves.closed_and_idle(i):
+            # nothing firing or in the delay line, and no demand: no tick can
+            # open the valve, so only the filter decay is computed
+            self.modulator.decay_at_rest(i, n_ticks)
+            return 0.0
+        is_open = self.valves.open[i]
+        states = iter(self.valves.states(i, self.modulator.commands(i, r, n_ticks)))
+        open_time = 0.0
+        for span, tick in spans:
+            if tick:
+                is_open = next(states)
+            if is_open:
+                open_time += span
+        return open_time
 
     def _outputs(self, open_time_s: np.ndarray, dt_s: float) -> dict:
         impulse = open_time_s @ self.force_vectors_C
         angular_impulse = open_time_s @ self.torque_vectors_C
-        thrust_magnitudes = np.linalg.norm(self.force_vectors_C, axis=1)
-        self.m_prop_used_kg += float(open_time_s @ thrust_magnitudes) / (self.p.isp_s * G0_M_S2)
+        self.m_prop_used_kg += float(open_time_s @ self.thrust_magnitudes_N) / (self.p.isp_s * G0_M_S2)
         self.on_time_total_s += open_time_s
         return {
             "F_C": impulse / dt_s,
             "tau_C": angular_impulse / dt_s,
             "m_prop_used": self.m_prop_used_kg,
             "saturated": self.saturated,
-            "thruster_on": self.valves.open.copy(),
+            "thruster_on": np.array(self.valves.open),
         }
 
     def idle_outputs(self) -> dict:
         """Outputs before the first step (all valves closed)."""
         return {"F_C": np.zeros(3), "tau_C": np.zeros(3), "m_prop_used": self.m_prop_used_kg,
-                "saturated": self.saturated, "thruster_on": self.valves.open.copy()}
+                "saturated": self.saturated, "thruster_on": np.array(self.valves.open)}

@@ -121,6 +121,16 @@ def test_valve_delays_shift_the_pulse():
     assert on[0] == 30 and on[-1] == 64  # opens 10 ticks late, closes 15 ticks late
 
 
+def test_a_valve_closing_faster_than_it_opens_swallows_short_pulses():
+    valves = ValveBank(1, 15, 10)
+    command = np.zeros(100, dtype=bool)
+    command[20:50] = True   # 30 ticks: delivered, 15 late, 5 ticks shorter
+    command[70:74] = True   # 4 ticks, shorter than the delay difference: swallowed
+    states = np.array([valves.tick(np.array([c]))[0] for c in command])
+    on = np.flatnonzero(states)
+    assert on[0] == 35 and on[-1] == 59 and on.size == 25
+
+
 def run_assembly(params, F_cmd, tau_cmd, duration_s, dt_s=0.01):
     unit = ThrusterAssembly(params)
     n = round(duration_s / dt_s)
