@@ -16,6 +16,16 @@ Exchange semantics (documented for users in docs/master.md):
 
 Two snapshots suffice: a source that stepped at this tick stepped from t, so its
 previous values are valid at t.
+
+Concurrent steps: an instance that runs in a process of its own (``isolate``)
+is *launched* -- its inputs set and its doStep sent -- and the master goes on
+with the other instances; its outputs are collected (:meth:`Master.settle`) at
+the first point where the sequential schedule would read them: a consumer's
+transfer that takes its current values, its own next step, an observer reading
+it, the image import, the end of the tick its step ends at. Nothing else calls
+that FMU in between, so it computes exactly what it would have computed
+sequentially, and everyone reads it at the same point of the schedule: the
+numbers do not depend on when the other process finishes (docs/master.md).
 """
 from __future__ import annotations
 
@@ -56,6 +66,7 @@ class Master:
         self._nan_warned = set()
         self.t = self.scenario.start_ticks
         self._record_every = self.scenario.record_interval_ticks
+        self._in_flight = []  # nodes launched whose outputs are not collected yet
 
     # -- initialisation -----------------------------------------------------
     def initialize(self):
@@ -119,6 +130,8 @@ class Master:
             for feed in node.feeds[id(blk)]:
                 src = feed.src_node
                 if limit is None or src.t_cur <= limit:
+                    if src.in_flight is not None:
+                        self.settle(src)
                     values = feed.src_block.raw
                 else:
                     values = feed.src_prev
@@ -177,9 +190,15 @@ class Master:
                            time_s=to_seconds(self.t))
 
     # -- stepping -----------------------------------------------------------
+    def _concurrent(self, node) -> bool:
+        """Whether the node's steps are launched and collected later: its FMU runs in
+        a process of its own and no algebraic loop iterates over it."""
+        return bool(getattr(node.instance, "isolated", False)) and not self.system.loops
+
     def step_until(self, stop_ticks: int):
         sc, sys_ = self.scenario, self.system
         order = [sys_.nodes[n] for n in sys_.order]
+        concurrent = {id(n) for n in order if self._concurrent(n)}
         jacobi = sc.ordering == "jacobi"
         rec = self.recorder
         every = self._record_every
@@ -189,38 +208,95 @@ class Master:
         timing = self.timing
         clock = _time.perf_counter
         fmu_time, counts = self.fmu_time_s, self.step_count
+        in_flight = self._in_flight
         t = self.t
-        while t < stop_ticks:
-            for node in order:
-                if node.next_due != t:
-                    continue
-                inst = node.instance
-                h = min(inst.step_ticks, stop_ticks - t)
-                end = t + h
-                if timing:
-                    c0 = clock()
-                self._transfer(node, t if jacobi else end)
-                inst.do_step(t / TICKS_PER_SECOND, h / TICKS_PER_SECOND)
-                for p, blk in zip(node.prev, node.outputs):
-                    p[:] = blk.raw
-                self._get_outputs(node)
-                if timing:
-                    fmu_time[node.name] += clock() - c0
-                    counts[node.name] += 1
-                node.t_prev, node.t_cur = node.t_cur, end
-                node.next_due = end
-                if rec is not None and (every is None or end - last_rec[node.name] >= every
-                                        or end == stop_ticks):
-                    rec.record(node, end)
-                    last_rec[node.name] = end
-            if loops:
-                self._iterate_loops()
-            t = min(node.next_due for node in order)
-            self.t = t
-            for obs in observers:
-                obs(t, self)
-            if self.progress is not None:
-                self.progress(t)
+        try:
+            while t < stop_ticks:
+                for node in order:
+                    if node.next_due != t:
+                        continue
+                    if node.in_flight is not None:
+                        self.settle(node)
+                    inst = node.instance
+                    h = min(inst.step_ticks, stop_ticks - t)
+                    end = t + h
+                    recording = rec is not None and (every is None or end - last_rec[node.name] >= every
+                                                     or end == stop_ticks)
+                    if recording:
+                        last_rec[node.name] = end
+                    if timing:
+                        c0 = clock()
+                    self._transfer(node, t if jacobi else end)
+                    if id(node) in concurrent:
+                        for p, blk in zip(node.prev, node.outputs):
+                            p[:] = blk.raw
+                        inst.begin_step(t / TICKS_PER_SECOND, h / TICKS_PER_SECOND, node.outputs)
+                        mark = rec.arrivals if rec is not None else 0
+                        node.in_flight = (t, end, rec.reserve() if recording else None, mark)
+                        in_flight.append(node)
+                    else:
+                        inst.do_step(t / TICKS_PER_SECOND, h / TICKS_PER_SECOND)
+                        for p, blk in zip(node.prev, node.outputs):
+                            p[:] = blk.raw
+                        self._get_outputs(node)
+                    if timing:
+                        fmu_time[node.name] += clock() - c0
+                        counts[node.name] += 1
+                    node.t_prev, node.t_cur = node.t_cur, end
+                    node.next_due = end
+                    if recording and node.in_flight is None:
+                        rec.record(node, end)
+                if loops:
+                    self._iterate_loops()
+                t = min(node.next_due for node in order)
+                self.t = t
+                if in_flight:  # outputs current from now on are collected, for observers and the log
+                    for node in [n for n in in_flight if n.t_cur <= t]:
+                        self.settle(node)
+                for obs in observers:
+                    obs(t, self)
+                if self.progress is not None:
+                    self.progress(t)
+            self.settle_all()
+        except ProxopsError:
+            self.settle_all(quiet=True)  # what the others computed is kept, as sequentially
+            raise
+
+    def settle(self, node):
+        """Collect the outputs of the node's launched step (waiting for its process
+        if it is not done), check them and record them in the slot kept for them."""
+        start, end, slot, mark = node.in_flight
+        node.in_flight = None
+        self._in_flight.remove(node)
+        c0 = _time.perf_counter() if self.timing else 0.0
+        try:
+            node.instance.finish_step()
+            self._get_outputs(node)
+        except ProxopsError:
+            # as if it had failed at its launch: the run reached the start of that step,
+            # and the log keeps what was recorded before it
+            self.t = min(self.t, start)
+            if self.recorder is not None:
+                self.recorder.discard_from(mark)
+            raise
+        if self.timing:
+            self.fmu_time_s[node.name] += _time.perf_counter() - c0
+        if slot is not None:
+            self.recorder.record(node, end, slot=slot)
+
+    def in_flight_since(self):
+        """The earliest start tick of a launched step not yet collected (None: none):
+        the recorder writes nothing from there on until it is (a failure found at
+        collection must leave the log a sequential run would)."""
+        return min((n.in_flight[0] for n in self._in_flight), default=None)
+
+    def settle_all(self, quiet=False):
+        for node in list(self._in_flight):
+            try:
+                self.settle(node)
+            except ProxopsError:
+                if not quiet:  # quiet: after another failure, which is the one reported
+                    raise
 
     def terminate(self):
         for name in self.system.order:

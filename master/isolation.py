@@ -134,6 +134,7 @@ class IsolatedInstance:
         self._get_order = []  # blocks in the order the master reads them
         self._fresh = set()  # block ids read along with the last get, not yet handed out
         self._steps_confirmed_by_get = False
+        self._in_flight = None  # (batch, blocks) sent by begin_step, not yet answered
         self._proc = self._conn = self._where = None
 
     # -- the host process -----------------------------------------------------
@@ -335,6 +336,39 @@ class IsolatedInstance:
         if not self._steps_confirmed_by_get:  # an instance without outputs: no get follows
             self._request("call", "noop", ())
         self.time_s = t_s + h_s
+
+    def begin_step(self, t_s: float, h_s: float, blocks):
+        """Send the queued inputs, the doStep and the get of ``blocks`` and return at
+        once: the host steps while the master goes on (engine.Master.settle calls
+        :meth:`finish_step`). The batch is the one do_step and the next get would
+        send, so the host does exactly the same."""
+        self._queue.append(("step", t_s, h_s))
+        batch = self._queue + [("get", [b.bid for b in blocks])]
+        self._queue = []
+        self._fresh = set()
+        if not self._alive():
+            raise FmuCallError("the FMU's process is no longer running", instance=self.name,
+                               call="doStep", time_s=t_s)
+        try:
+            _send(self._conn, batch)
+        except OSError:
+            self._died(batch)
+        self._in_flight = (batch, list(blocks))
+        self.time_s = t_s + h_s
+
+    def finish_step(self):
+        """Wait for the answer to :meth:`begin_step`; the blocks' values are then
+        those a get right after the doStep would have read."""
+        batch, blocks = self._in_flight
+        self._in_flight = None
+        try:
+            self._wait(batch)
+            reply = _recv(self._conn)
+        except (EOFError, OSError):
+            self._died(batch)
+        for b, data in zip(blocks, self._answer(reply)):
+            b.raw[:] = np.frombuffer(data, dtype=b.raw.dtype)
+        self._fresh = {b.bid for b in blocks}  # the engine's gets that follow take these
 
     def terminate(self):
         if self._alive() and self.state in ("stepping", "initializing"):

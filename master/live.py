@@ -33,6 +33,7 @@ class CurrentValues:
 
     def __init__(self, master, held=False):
         self._master = master if held else None
+        self._settle = master.settle
         self._index = {}
         for name, node in master.system.nodes.items():
             scale = getattr(node, "record_scale", None) or {}
@@ -49,6 +50,8 @@ class CurrentValues:
     def _raw(self, node, now, before):
         if self._master is not None and before is not None and node.t_cur > self._master.t:
             return before
+        if node.in_flight is not None:  # a step still computed in its own process
+            self._settle(node)
         return now
 
     def get(self, ref):
@@ -249,10 +252,16 @@ class ImageImporter:
         self._next = t_ticks + self.every
         if not self.dir.is_dir():
             return
+        # a writer's images from its latest step wait for the next import: that step
+        # may still be computed in the writer's own process (engine.Master.settle), so
+        # an import takes the same images whether steps run concurrently or not
+        nodes = master.system.nodes
+        latest = {inst: nodes[inst].t_prev for inst in self.by_instance if inst in nodes}
         found = []
         for p in self.dir.iterdir():
             stem, _, t_ns = p.stem.rpartition("_")
-            if stem in self.by_instance and t_ns.isdigit():
+            if stem in self.by_instance and t_ns.isdigit() and \
+                    (final or int(t_ns) < latest.get(stem, t_ticks + 1)):
                 found.append((int(t_ns), stem, p))
         for t_ns, inst, p in sorted(found):
             spec = self.by_instance[inst]

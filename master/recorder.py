@@ -152,7 +152,25 @@ class Recorder:
                                             for base, is_vec, blk, idx in fields]
         return entry
 
-    def record(self, node, t_ticks: int):
+    def reserve(self) -> int:
+        """A place in the arrival order for a record made later (an instance whose
+        step is collected after others recorded: engine.Master.settle), so that
+        messages of equal log time keep the order of a sequential run."""
+        self._arrival += 1
+        return self._arrival - 1
+
+    @property
+    def arrivals(self) -> int:
+        """How many messages have arrived (or have their place reserved) so far."""
+        return self._arrival
+
+    def discard_from(self, arrival: int):
+        """Forget the messages not yet written that arrived at or after ``arrival``
+        (a concurrent step that failed: what came after its launch is not what a
+        sequential run would have logged)."""
+        self._pending = [m for m in self._pending if m[1] < arrival]
+
+    def record(self, node, t_ticks: int, slot: int | None = None):
         if not node.recorded:
             return  # nothing recorded for this instance ([record] instances, record = [])
         cid, fields = self._channel(node)
@@ -174,8 +192,9 @@ class Recorder:
                     text = ",".join(str(int(v)) for v in vals)
                 parts.append(f"[{text}]" if is_vec else text)
             parts.append("}")
-            self._pending.append((t_ticks, self._arrival, cid, "".join(parts).encode()))
-            self._arrival += 1
+            if slot is None:
+                slot = self.reserve()
+            self._pending.append((t_ticks, slot, cid, "".join(parts).encode()))
         if node.name in self._csv:
             row = [repr(t_s)]
             for (base, is_vec, blk, idx), jf in zip(fields, self._json_fields[node.name]):
@@ -215,10 +234,15 @@ class Recorder:
             self.message("/tf", t_ticks, fg.frame_transforms(t_ticks, frames))
 
     # -- lifetime -------------------------------------------------------------
-    def advance(self, t_ticks: int, _master=None):
+    def advance(self, t_ticks: int, master=None):
         """The master reached ``t_ticks``: nothing stamped before ``t_ticks -
-        lag_ticks`` can still arrive. (An observer: called after every tick.)"""
+        lag_ticks`` can still arrive. (An observer: called after every tick.) While
+        a concurrent step is out (engine.Master.settle), nothing from its start on
+        is written: should it fail, the log is cut back to its launch."""
         self._watermark = t_ticks - self.lag_ticks
+        since = master.in_flight_since() if master is not None else None
+        if since is not None:
+            self._watermark = min(self._watermark, since - 1)
         self._maybe_flush()
 
     def _write_pending(self, upto=None):

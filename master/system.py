@@ -64,6 +64,10 @@ class Node:
     t_cur: int = 0  # ticks the current output values refer to
     t_prev: int = 0
     next_due: int = 0
+    #: a step whose outputs are still being computed in the instance's own process
+    #: (engine.Master.step_until): (start tick, end tick, record slot or None, the
+    #: recorder's arrival count at the launch), else None
+    in_flight: tuple | None = None
     recorded: list = field(default_factory=list)  # (name, block, index, kind)
     names: object = None  # slotnames.NameMap: contract names <-> the FMU's names
     channel_metadata: dict = field(default_factory=dict)  # recorded contract name -> FMU name

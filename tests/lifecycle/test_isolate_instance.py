@@ -179,3 +179,52 @@ def test_an_fmu_instantiable_once_per_process_runs_twice_when_isolated(tmp_path,
            "runs an instance in a process of its own)" in one_line(err)
     s, result = run_scenario(scenario(True), out_dir=tmp_path / "o2")
     assert result.error is None and s["instances"]["b"]["isolated"]
+
+
+def test_an_isolated_step_runs_while_the_other_instances_step(tmp_path, demo_fmus, scenario_file,
+                                                              monkeypatch):
+    """a (0.1 s steps, isolated) feeds b (0.01 s steps, in-process). b's steps that
+    end before a's does read a's previous outputs, so the master sends a's doStep
+    and collects its answer only where the schedule first needs it: after b's nine
+    steps over [t, t + 0.09], before b's step that ends with a's (Gauss-Seidel: it
+    reads a's new outputs). The log is the in-process one, message for message."""
+    from proxops.master.fmu import Instance
+    from proxops.master.isolation import IsolatedInstance
+
+    events = []
+    begin, finish, do_step = (IsolatedInstance.begin_step, IsolatedInstance.finish_step,
+                              Instance.do_step)
+
+    def spy_begin(self, t_s, h_s, blocks):
+        events.append(("send", self.name, round(t_s, 6)))
+        return begin(self, t_s, h_s, blocks)
+
+    def spy_finish(self):
+        events.append(("collect", self.name))
+        return finish(self)
+
+    def spy_step(self, t_s, h_s):
+        events.append(("step", self.name, round(t_s, 6)))
+        return do_step(self, t_s, h_s)
+
+    monkeypatch.setattr(IsolatedInstance, "begin_step", spy_begin)
+    monkeypatch.setattr(IsolatedInstance, "finish_step", spy_finish)
+    monkeypatch.setattr(Instance, "do_step", spy_step)
+    runs = {}
+    for isolate in (False, True):
+        inst = {"a": {"fmu": str(demo_fmus("decay", "2.0")), "step": 0.1, "isolate": isolate},
+                "b": {"fmu": str(demo_fmus("gain", "2.0")), "step": 0.01}}
+        path = scenario_file(inst, ["a.y -> b.u"], stop_time=0.3, name=f"overlap_{isolate}")
+        events.clear()
+        _, result = run_scenario(path, out_dir=tmp_path / str(isolate))
+        assert result.error is None, result.error
+        runs[isolate] = _messages(tmp_path / str(isolate))
+    # the isolated run's schedule: a sent at 0, 0.1, 0.2; collected after b's nine steps
+    sends = [k for k, e in enumerate(events) if e[0] == "send"]
+    collects = [k for k, e in enumerate(events) if e[0] == "collect"]
+    assert [events[k][2] for k in sends] == [0.0, 0.1, 0.2] and len(collects) == 3
+    for n, (s, c) in enumerate(zip(sends, collects)):
+        between = [e for e in events[s + 1:c] if e[0] == "step"]
+        assert [e[2] for e in between] == [round(0.1 * n + 0.01 * k, 6) for k in range(9)], between
+        assert {e[1] for e in between} == {"b"}
+    assert runs[True] == runs[False] and len(runs[True]) > 30
