@@ -34,7 +34,7 @@ from .errors import ProxopsError
 KINDS = ("ns", "mc", "eb")
 FACTOR = 3.0  # "within a factor of 3 of the paper"
 _TOP_KEYS = {"title", "out", "inputs", "paper", "reasons", "comparison"}
-_INPUT_KEYS = {"id", "scenario", "kind", "dir", "command", "runs", "label"}
+_INPUT_KEYS = {"id", "scenario", "kind", "dir", "command", "runs", "label", "note"}
 _PAPER_KEYS = {"table", "scenario", "metric", "label", "ns_mean", "mc_mean", "mc_std", "source",
                "paper_source", "order"}
 _REASON_KEYS = {"scenario", "kind", "metric", "source", "reason"}
@@ -54,6 +54,7 @@ class Input:
     command: str
     runs: int | None = None
     label: str = ""
+    note: str = ""                             # said under each table made from it
     data: dict = field(default_factory=dict)   # summary / campaign / error budget
     status: str = ""                           # "complete", or why it is partial
     complete: bool = False
@@ -90,7 +91,7 @@ def read_inputs(doc: dict, path: Path, root: Path) -> dict[str, Input]:
             raise ResultsError(f"{where}: kind must be one of {', '.join(KINDS)}, got {e['kind']!r}")
         folder = Path(e["dir"])
         inp = Input(e["id"], e["scenario"], e["kind"], folder if folder.is_absolute() else root / folder,
-                    e["command"], e.get("runs"), e.get("label", ""))
+                    e["command"], e.get("runs"), e.get("label", ""), e.get("note", ""))
         _load_input(inp, where)
         inputs[inp.id] = inp
     return inputs
@@ -317,7 +318,7 @@ def provenance(name: str, inp: Input | None) -> str:
         failed = [r.get("name", "?") for r in reqs if r.get("passed") is not True]
         text += (f"; {len(reqs) - len(failed)} of {len(reqs)} requirements pass"
                  + (f" (not: {', '.join(failed)})" if failed else ""))
-    return text + "."
+    return text + "." + (f" {inp.note}" if inp.note else "")
 
 
 def _ran(inp: Input) -> int | None:

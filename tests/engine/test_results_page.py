@@ -31,6 +31,7 @@ scenario = "X"
 kind = "eb"
 dir = "eb"
 command = "proxops eb x-ideal --out eb"
+note = "Shortened runs: the phase-A metrics only."
 
 [[paper]]
 table = 99
@@ -138,6 +139,7 @@ def test_page_flags_each_metric_against_the_paper(campaign_outputs, monkeypatch,
     assert ("NS (`x-ns`): from 1 run, complete; reproduced by `proxops run x --out ns`; "
             "1 of 2 requirements pass (not: EE < 1 cm).") in page
     assert "EB (`x-eb`): from 2 runs, **partial: failed sources: wheels**" in page  # benchmark + thrusters
+    assert "`proxops eb x-ideal --out eb`. Shortened runs: the phase-A metrics only." in page
     # inputs: the partial campaign and budget named
     assert "`proxops mc x --runs 100 --out mc`" in _row(page, "| x-mc |")
     assert "**partial: 2 of 100 runs**" in _row(page, "| x-mc |")
