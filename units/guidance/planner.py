@@ -16,6 +16,7 @@ never by differencing.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -138,17 +139,19 @@ class JointLimits:
     def __post_init__(self):
         if np.any(np.asarray(self.q_max_rad) <= np.asarray(self.q_min_rad)):
             raise ValueError(f"joint limits need q_max > q_min, got {self.q_min_rad} / {self.q_max_rad}")
+        # the objective's constants, once (the gradient runs five times a step)
+        span = self.q_max_rad - self.q_min_rad
+        object.__setattr__(self, "_mid", 0.5 * (self.q_min_rad + self.q_max_rad))
+        object.__setattr__(self, "_den", len(span) * span**2)
+        object.__setattr__(self, "_hessian", 1.0 / (len(span) * span**2))
 
     def gradient(self, q_rad: np.ndarray) -> np.ndarray:
         """∂w/∂q of w(q) = 1/(2n) Σ ((q_i - q_mid_i)/(q_max_i - q_min_i))² (Siciliano's
         distance-from-mid-range objective)."""
-        mid = 0.5 * (self.q_min_rad + self.q_max_rad)
-        span = self.q_max_rad - self.q_min_rad
-        return (q_rad - mid) / (len(q_rad) * span**2)
+        return (q_rad - self._mid) / self._den
 
     def hessian_diag(self) -> np.ndarray:
-        span = self.q_max_rad - self.q_min_rad
-        return 1.0 / (len(span) * span**2)
+        return self._hessian.copy()
 
 
 @dataclass
@@ -217,30 +220,45 @@ class Clik:
         self.sigma_min = sigma_min
         self.damping_max = damping_max
         self.qd_max_rad_s = qd_max_rad_s
+        self._identity = np.eye(len(limits.q_min_rad))
 
-    def _relative_twist_E(self, ref: PoseState, R_O_E, r_E_O, base) -> np.ndarray:
-        """Desired twist of E relative to the (moving) base, in E: [v; w]."""
+    def _base_frame(self, base) -> "_BaseFrame":
+        """What the base contributes to every evaluation of a step (it is the
+        same estimate throughout): the base part of pinocchio's configuration
+        and the base rate in O, computed once instead of once per sub-step."""
         r_C_O, q_O_C, v_C_O, w_CO_C = base
-        w_C_O = quat.rotate(q_O_C, w_CO_C)
-        v_base_at_E = v_C_O + quat.cross(w_C_O, r_E_O - r_C_O)
+        return _BaseFrame(self.model.configuration(r_C_O, q_O_C, ()), r_C_O, v_C_O,
+                          quat.rotate(q_O_C, w_CO_C))
+
+    @staticmethod
+    def _relative_twist_E(ref: PoseState, R_O_E, r_E_O, frame: "_BaseFrame"):
+        """Desired twist of E relative to the (moving) base, in E: [v; w], and q_E_O."""
+        w_C_O = frame.w_C_O
+        v_base_at_E = frame.v_C_O + quat.cross(w_C_O, r_E_O - frame.r_C_O)
         v = R_O_E.T @ (ref.v_O - v_base_at_E)
-        w = quat.rotate(quat.conj(quat.from_dcm(R_O_E)), quat.rotate(ref.q_O_X, ref.w_X) - w_C_O)
-        return np.concatenate((v, w))
+        q_E_O = quat.conj(quat.from_dcm(R_O_E))
+        w = quat.rotate(q_E_O, quat.rotate(ref.q_O_X, ref.w_X) - w_C_O)
+        return np.concatenate((v, w)), q_E_O
 
     def rates(self, q_rad, ref: PoseState, base) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(q̇_d, J, J#, e) at joint angles q for the reference and base state."""
-        q_pin = self.model.configuration(base[0], base[1], q_rad)
+        qd, J, J_pinv, e, _ = self._rates(q_rad, ref, self._base_frame(base))
+        return qd, J, J_pinv, e
+
+    def _rates(self, q_rad, ref: PoseState, frame: "_BaseFrame"):
+        """:meth:`rates`, plus the kinematics :meth:`accelerations` needs at the same q."""
+        q_pin = np.concatenate((frame.q_pin_base, q_rad))
         J, r_E_O, R_O_E = self.model.arm_jacobian(q_pin)
         J_pinv = singularity_robust_pinv(J, self.sigma_min, self.damping_max)
         e = pose_error_E(r_E_O, R_O_E, ref)
-        v_rel = self._relative_twist_E(ref, R_O_E, r_E_O, base)
+        v_rel, q_E_O = self._relative_twist_E(ref, R_O_E, r_E_O, frame)
         qd0 = -self.null_gain * self.limits.gradient(q_rad)
-        null = np.eye(len(q_rad)) - J_pinv @ J
+        null = self._identity - J_pinv @ J
         qd = J_pinv @ (v_rel + self.gain_1_s * e) + null @ qd0
-        peak = np.max(np.abs(qd))
+        peak = np.abs(qd).max()
         if peak > self.qd_max_rad_s:
             qd = qd * (self.qd_max_rad_s / peak)
-        return qd, J, J_pinv, e
+        return qd, J, J_pinv, e, _Kinematics(q_pin, R_O_E, v_rel, q_E_O, null)
 
     def step(self, q_rad, ref1: PoseState, base, dt_s: float) -> JointReference:
         """Advance the joint reference over dt_s towards the pose reference
@@ -250,13 +268,14 @@ class Clik:
         velocity and acceleration (second-order accurate), so the feedback term
         only corrects real errors instead of chasing the end of the step."""
         q = np.array(q_rad, dtype=float)
+        frame = self._base_frame(base)
         h = dt_s / self.substeps
         for i in range(self.substeps):
             ref = shift(ref1, -(dt_s - i * h))
-            qd, *_ = self.rates(q, ref, base)
+            qd, *_ = self._rates(q, ref, frame)
             q = q + h * qd
-        qd, J, J_pinv, e = self.rates(q, ref1, base)
-        qdd = self.accelerations(q, qd, J, J_pinv, ref1, base)
+        qd, J, J_pinv, e, kin = self._rates(q, ref1, frame)
+        qdd = self._accelerations(kin, qd, J, J_pinv, ref1)
         return JointReference(q, qd, qdd)
 
     def accelerations(self, q, qd, J, J_pinv, ref: PoseState, base) -> np.ndarray:
@@ -267,14 +286,41 @@ class Clik:
         and q̈0 = -k_null (∂²w/∂q²) q̇_d. The derivative of the projector N itself
         is neglected (second order in the small null-space motion).
         """
-        q_pin = self.model.configuration(base[0], base[1], q)
+        frame = self._base_frame(base)
+        q_pin = np.concatenate((frame.q_pin_base, q))
         _, r_E_O, R_O_E = self.model.arm_jacobian(q_pin)
-        v_rel = self._relative_twist_E(ref, R_O_E, r_E_O, base)
+        v_rel, q_E_O = self._relative_twist_E(ref, R_O_E, r_E_O, frame)
+        kin = _Kinematics(q_pin, R_O_E, v_rel, q_E_O, self._identity - J_pinv @ J)
+        return self._accelerations(kin, qd, J, J_pinv, ref)
+
+    def _accelerations(self, kin: "_Kinematics", qd, J, J_pinv, ref: PoseState) -> np.ndarray:
+        """:meth:`accelerations` on the kinematics of the last :meth:`_rates` at the
+        same q (the step's final evaluation): nothing is computed twice."""
+        v_rel = kin.v_rel
         w_E = v_rel[3:]
-        a_lin = R_O_E.T @ ref.a_O - quat.cross(w_E, v_rel[:3])
-        a_ang = quat.rotate(quat.conj(quat.from_dcm(R_O_E)), quat.rotate(ref.q_O_X, ref.dw_X))
+        a_lin = kin.R_O_E.T @ ref.a_O - quat.cross(w_E, v_rel[:3])
+        a_ang = quat.rotate(kin.q_E_O, quat.rotate(ref.q_O_X, ref.dw_X))
         a_rel = np.concatenate((a_lin, a_ang))
-        jdot_qd = self.model.arm_jacobian_dot_times_qd(q_pin, qd)
-        qdd0 = -self.null_gain * self.limits.hessian_diag() * qd
-        null = np.eye(len(q)) - J_pinv @ J
-        return J_pinv @ (a_rel - jdot_qd + self.gain_1_s * (v_rel - J @ qd)) + null @ qdd0
+        jdot_qd = self.model.arm_jacobian_dot_times_qd(kin.q_pin, qd)
+        qdd0 = -self.null_gain * self.limits._hessian * qd
+        return J_pinv @ (a_rel - jdot_qd + self.gain_1_s * (v_rel - J @ qd)) + kin.null @ qdd0
+
+
+class _BaseFrame(NamedTuple):
+    """The base's share of a CLIK step (:meth:`Clik._base_frame`)."""
+
+    q_pin_base: np.ndarray  # pinocchio configuration of the base (7)
+    r_C_O: np.ndarray
+    v_C_O: np.ndarray
+    w_C_O: np.ndarray  # base rate in O
+
+
+class _Kinematics(NamedTuple):
+    """What one CLIK evaluation knows at its q: configuration, E attitude, relative
+    twist, q_E_O and the null-space projector."""
+
+    q_pin: np.ndarray
+    R_O_E: np.ndarray
+    v_rel: np.ndarray
+    q_E_O: np.ndarray
+    null: np.ndarray
