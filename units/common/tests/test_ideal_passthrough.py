@@ -38,7 +38,12 @@ def test_outputs_follow_the_contract_rules_bit_for_bit(unit):
         def drive():
             sent = {}
             for p in contract.inputs:
-                sent[p.name] = (rng.normal(size=p.size) * 10.0 ** rng.integers(-6, 7)).tolist()
+                if p.type == "Boolean":   # a validity flag such as joint_motors' ref_valid
+                    sent[p.name] = rng.integers(0, 2, size=p.size).astype(bool).tolist()
+                elif p.type == "Integer":
+                    sent[p.name] = rng.integers(-1000, 1000, size=p.size).tolist()
+                else:
+                    sent[p.name] = (rng.normal(size=p.size) * 10.0 ** rng.integers(-6, 7)).tolist()
             return sent
 
         def check(sent, t_sample):
