@@ -66,9 +66,12 @@ __all__ = ["UnitSlave", "Param", "Port", "UnitError"]
 _DTYPES = {"Real": np.float64, "Integer": np.int64, "Boolean": np.bool_}
 _VARIABLE_CLASSES = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
 _PY_SCALAR = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
-# below this many value references pythonfmu's per-scalar loop is quicker than
-# the numpy gather/scatter (measured: ~0.15 us per scalar vs ~2 us fixed)
-_FAST_PATH_MIN_VARS = 12
+# at most this many different value-reference lists get a kept access plan per
+# type and direction (a master uses a handful, the same ones at every step)
+_MAX_PLANS = 256
+# up to this many Real outputs their finiteness is checked by a Python sum (see
+# _check_finite), from there on by numpy (which is then quicker)
+_SUM_CHECK_MAX_VALUES = 64
 
 
 class UnitError(RuntimeError):
@@ -301,10 +304,10 @@ class UnitSlave(Fmi2Slave):
 
     def _register_ports(self, ports):
         # The values of all variables of one type live in one flat array, each
-        # port's array being a view into it: a get/set of many scalars is then
-        # one numpy gather/scatter (see _fast_get) instead of a Python call per
-        # scalar, and one finiteness check covers every Real output. Outputs
-        # come first, so the Real outputs are one contiguous block.
+        # port's array being a view into it: a get/set is then one numpy slice or
+        # gather/scatter (see _plan) instead of a Python call per scalar, and
+        # one finiteness check covers every Real output. Outputs come first, so
+        # the Real outputs are one contiguous block.
         self._register_strings([p for p in ports if p.type == "String"])
         ports = [p for p in ports if p.type != "String"]
         layout = sorted(ports, key=lambda port: port.causality != "output")
@@ -318,6 +321,8 @@ class UnitSlave(Fmi2Slave):
             slices[port.name] = slice(start, start + port.size)
         self._real_outputs = self._flat["Real"][:sum(
             p.size for p in ports if p.type == "Real" and p.causality == "output")]
+        self._integer_outputs = frozenset(p.name for p in ports
+                                          if p.type == "Integer" and p.causality == "output")
         positions: dict[str, list[tuple[int, int, bool]]] = {kind: [] for kind in _DTYPES}
         for port in ports:
             arr = self._flat[port.type][slices[port.name]]
@@ -356,6 +361,9 @@ class UnitSlave(Fmi2Slave):
                 if settable:
                     set_index[vr] = position
             self._get_index[kind], self._set_index[kind] = get_index, set_index
+        # per type: (flat array, position table, plans by value-reference tuple)
+        self._get_plans = {kind: (self._flat[kind], self._get_index[kind], {}) for kind in _DTYPES}
+        self._set_plans = {kind: (self._flat[kind], self._set_index[kind], {}) for kind in _DTYPES}
 
     def _register_strings(self, ports):
         # looked up in self._strings at each call, so an FMU state restore (which
@@ -375,29 +383,28 @@ class UnitSlave(Fmi2Slave):
     def _strings_set(self, name: str, value) -> None:
         self._strings[name] = str(value)
 
-    def _positions(self, table: np.ndarray, vrs):
-        """Flat-array positions of vrs, or None if one is not in the table (the
-        per-scalar path of pythonfmu then handles it, with its errors)."""
-        if len(vrs) < _FAST_PATH_MIN_VARS:
-            return None
-        if type(vrs) is not list:   # a tuple would index dimensions, not elements
-            vrs = list(vrs)
+    @staticmethod
+    def _plan(plans: dict, table: np.ndarray, key: tuple, unique: bool):
+        """How to reach the values of the value references ``key`` in the flat
+        array: a slice when their positions are consecutive (a master's usual
+        request: a whole port, or all outputs), else an index array; False if
+        one is not in the table (another type, or, for setting, an output) or,
+        with ``unique``, appears twice: pythonfmu's per-scalar path then
+        handles the call, with its errors and its order. Kept per key, as a
+        master repeats the same requests at every step."""
+        plan = False
         try:
-            positions = table[vrs]
+            usable = bool(key) and min(key) >= 0 and (not unique or len(set(key)) == len(key))
+            positions = table[list(key)] if usable else None
         except (IndexError, TypeError, ValueError):
-            return None
-        return None if positions.min() < 0 else positions
-
-    def _fast_get(self, kind: str, vrs):
-        positions = self._positions(self._get_index[kind], vrs)
-        return None if positions is None else self._flat[kind][positions].tolist()
-
-    def _fast_set(self, kind: str, vrs, values) -> bool:
-        positions = self._positions(self._set_index[kind], vrs)
-        if positions is None or len(values) != len(positions):
-            return False
-        self._flat[kind][positions] = values
-        return True
+            positions = None
+        if positions is not None and positions.min() >= 0:
+            start = int(positions[0])
+            consecutive = np.array_equal(positions, np.arange(start, start + positions.size))
+            plan = slice(start, start + positions.size) if consecutive else positions
+        if len(plans) < _MAX_PLANS:
+            plans[key] = plan
+        return plan
 
     def _who(self) -> str:
         return f"instance {self.instance_name!r} (unit {self.unit_name or type(self).__name__})"
@@ -432,31 +439,38 @@ class UnitSlave(Fmi2Slave):
             return
         if not isinstance(out, dict):
             raise UnitError(f"{during}() must return a dict of outputs, got {type(out).__name__}")
-        written = []
+        outputs, integers = self._outputs, self._integer_outputs
         for name, value in out.items():
-            arr = self._outputs.get(name)
+            arr = outputs.get(name)
             if arr is None:
-                self._check_finite(written, during)
+                self._check_finite(_keys_before(out, name), during)
                 raise UnitError(f"{during}() returned {name!r}, which is not an output "
-                                f"(outputs: {', '.join(self._outputs)})")
+                                f"(outputs: {', '.join(outputs)})")
             try:
                 arr[...] = value
             except (ValueError, TypeError) as exc:
-                self._check_finite(written, during)
+                self._check_finite(_keys_before(out, name), during)
                 raise UnitError(f"{during}() returned output {name!r} of shape "
                                 f"{np.shape(value)}, expected ({arr.size},): {exc}") from None
-            written.append(name)
-            if arr.dtype == np.int64 and not np.all(arr == np.asarray(value)):
-                self._check_finite(written, during)
+            if name in integers and not np.all(arr == np.asarray(value)):
+                self._check_finite(_keys_before(out, name) + [name], during)
                 raise UnitError(f"{during}() returned a non-integer value for Integer output "
                                 f"{name!r}: {value!r}")
-        self._check_finite(written, during)
+        self._check_finite(out, during)
 
     def _check_finite(self, names, during: str):
         """The first of the written Real outputs that is not finite raises.
-        One check over the block of all Real outputs comes first: the usual
-        all-finite case then costs one numpy call, not one per output."""
-        if np.isfinite(self._real_outputs).all():
+        One check over the block of all Real outputs comes first, so the usual
+        all-finite case costs no loop over the outputs. On a small block it is
+        the Python sum of its values (~1 us for 30, np.isfinite(...).all() is
+        ~3 us): a NaN stays NaN, an infinity stays infinite or makes a NaN, and
+        Python floats raise no warning on the way; a sum that overflows from
+        finite values only sends the check on to the per-output test below."""
+        block = self._real_outputs
+        if block.size <= _SUM_CHECK_MAX_VALUES:
+            if math.isfinite(sum(block.tolist())):
+                return
+        elif np.isfinite(block).all():
             return
         for name in names:
             arr = self._outputs[name]
@@ -512,14 +526,25 @@ class UnitSlave(Fmi2Slave):
     def _set(self, kind, setter, vrs, values):
         if self._in_init:
             self._init_dirty = True
-        if not self._fast_set(kind, vrs, values):
+        flat, table, plans = self._set_plans[kind]
+        key = tuple(vrs)
+        plan = plans.get(key)
+        if plan is None:
+            plan = self._plan(plans, table, key, unique=True)
+        if plan is False or len(values) != len(key):
             setter(self, vrs, values)
+        else:
+            flat[plan] = values
 
     def _get(self, kind, getter, vrs):
         if self._init_dirty and self._in_init:
             self._initialise()
-        values = self._fast_get(kind, vrs)
-        return getter(self, vrs) if values is None else values
+        flat, table, plans = self._get_plans[kind]
+        key = tuple(vrs)
+        plan = plans.get(key)
+        if plan is None:
+            plan = self._plan(plans, table, key, unique=False)
+        return getter(self, vrs) if plan is False else flat[plan].tolist()
 
     def set_real(self, vrs, values):
         self._set("Real", Fmi2Slave.set_real, vrs, values)
@@ -571,7 +596,8 @@ class UnitSlave(Fmi2Slave):
     # getters/setters hold references to them.
     _NOT_STATE = frozenset({"vars", "log_queue", "_spec", "_values", "_outputs", "_inputs",
                             "_scalar_inputs", "logger", "_flat", "_real_outputs",
-                            "_get_index", "_set_index"})
+                            "_get_index", "_set_index", "_get_plans", "_set_plans",
+                            "_integer_outputs"})
 
     def _state_items(self):
         skip = self._NOT_STATE | set(self.state_shared)
@@ -683,6 +709,12 @@ class UnitSlave(Fmi2Slave):
         if self.slot:
             attrs["slot"] = self.slot
         return attrs
+
+
+def _keys_before(d: dict, key) -> list:
+    """The keys of d before key (the outputs written before a bad one)."""
+    keys = list(d)
+    return keys[:keys.index(key)]
 
 
 def _attrs_present(**values) -> dict[str, str]:
