@@ -27,6 +27,7 @@ from . import markers as mk
 from .geometry import LatencyQueue, Poses, camera_from_target, feature_in_camera, invalid_outputs
 from . import render as rd
 from . import vision as vs
+from .occlusion import ArmOcclusion, hidden_markers
 from .worker import Worker
 
 @dataclass(frozen=True)
@@ -190,8 +191,10 @@ class CameraModel:
         saver = None
         if self.cfg.save_frames and not self.cfg.debug_overlay:
             saver = Worker(self._save, image, None, t_ns)
+        # markers the arm cuts are not used (ArUco; the point sets are hidden by the drawing alone)
+        hidden = hidden_markers(self.marker_set.aruco, view.to_S, view.capsules_S)
         try:
-            m = self.pipeline.measure(image, prior)
+            m = self.pipeline.measure(image, prior, hidden)
         except (cv2.error, np.linalg.LinAlgError, ValueError, FloatingPointError) as exc:
             # a frame the image processing chokes on is a lost frame, not the end
             # of the run: reported (warnings), counted, and never a pose
@@ -271,38 +274,6 @@ def _extrapolate_back(last: tuple[float, rd.View], now: tuple[float, rd.View], e
     rvec = cv2.Rodrigues(dR)[0] * s
     R = cv2.Rodrigues(rvec)[0] @ v1.R_S_T
     return rd.View(R, v1.r_T_S + s * (v0.r_T_S - v1.r_T_S), v1.sun_T, v1.sunlit, v1.capsules_S, v1.earth)
-
-
-@dataclass(frozen=True)
-class ArmOcclusion:
-    """The chaser's 7-DoF arm as capsules for the camera's self-occlusion: the
-    kinematics of units/common/arm_model.py (the plant's and the navigation's)
-    with the link radius of the plant's solid cylinders. host_is_ee: the camera
-    rides on the end-effector E (arm camera), else on the bus C."""
-
-    lengths_m: np.ndarray  # [li, l1, l2, lf, lo]
-    r_A0_C: np.ndarray
-    q_C_A0: np.ndarray
-    link_radius_m: float
-    host_is_ee: bool = False
-
-    def _arm(self):
-        from proxops.units.common.arm_model import Arm
-        return Arm.kinematic(self.lengths_m, self.r_A0_C, self.q_C_A0, self.link_radius_m)
-
-    def capsules_S(self, q_rad, r_S_B, R_B_S) -> tuple:
-        from proxops.units.common import arm_model
-        frames = arm_model.joint_frames_C(self._arm(), q_rad)
-        points_C = [np.asarray(self.r_A0_C, float)] + [r for r, _ in frames]
-        if self.host_is_ee:  # C -> E with the same kinematics
-            r_E_C, q_C_E = frames[-1]
-            R_E_C = quat.dcm(q_C_E).T
-            points_B = [R_E_C @ (pt - r_E_C) for pt in points_C]
-        else:
-            points_B = points_C
-        points_S = [R_B_S.T @ (pt - r_S_B) for pt in points_B]
-        return tuple((a, b, float(self.link_radius_m)) for a, b in zip(points_S[:-1], points_S[1:])
-                     if np.linalg.norm(b - a) > 1e-6)
 
 
 @dataclass(frozen=True)

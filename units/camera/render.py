@@ -25,11 +25,11 @@ import cv2
 import numpy as np
 
 from . import markers as mk
+from .occlusion import Z_NEAR_M, clip_capsule
 from .worker import Worker
 
 SUBPIXEL_BITS = 4  # cv2 drawing "shift": coordinates carry 1/16 px
 _SHIFT_SCALE = float(1 << SUBPIXEL_BITS)
-Z_NEAR_M = 0.02
 
 
 @dataclass(frozen=True)
@@ -311,14 +311,10 @@ class Renderer:
         discs. The arm is between the camera and the target until the grasp, so
         it is drawn over the target (no depth test). Grey thermal blanket, lit by
         the sun on the side facing the camera."""
-        p0, p1 = np.asarray(p0_S, float), np.asarray(p1_S, float)
-        z_min = Z_NEAR_M + radius_m
-        if p0[2] < z_min and p1[2] < z_min:
+        axis = clip_capsule(p0_S, p1_S, radius_m)
+        if axis is None:
             return
-        if p0[2] < z_min or p1[2] < z_min:  # clip the axis at the near plane
-            a, b = (p0, p1) if p0[2] < z_min else (p1, p0)
-            a = a + (z_min - a[2]) / (b[2] - a[2]) * (b - a)
-            p0, p1 = a, b
+        p0, p1 = axis
         mid = 0.5 * (p0 + p1)
         toward_cam = -mid / np.linalg.norm(mid)
         if view.sunlit:

@@ -25,7 +25,8 @@ from . import ports
 from . import render as rd
 from proxops.units.common.frames import R_EARTH
 
-from .model import ArmOcclusion, CameraConfig, CameraModel, Poses, SunModel
+from .model import CameraConfig, CameraModel, Poses, SunModel
+from .occlusion import ArmOcclusion
 from .vision import Prior
 
 _C = rd.PinholeCamera()

@@ -277,11 +277,15 @@ class _Pipeline:
             self.solver.sigma_floor_px = type(self).sigma_floor_px
         self.timing_s = (0.0, 0.0)
 
-    def measure(self, gray: np.ndarray, prior: Prior | None = None) -> Measurement:
+    def measure(self, gray: np.ndarray, prior: Prior | None = None, hidden: frozenset = frozenset()) -> Measurement:
         """Find the features in the image, identify them, solve the pose;
-        ``timing_s`` keeps (detection, identification + PnP) times."""
+        ``hidden``: ids of markers the chaser's arm cuts (occlusion.py), not
+        used even when detected. ``timing_s`` keeps (detection,
+        identification + PnP) times."""
         t0 = time.perf_counter()
         found = self.features(gray)
+        if hidden:
+            found = {i: quad for i, quad in found.items() if i not in hidden}
         t1 = time.perf_counter()
         m = self.solve_features(found, prior)
         self.timing_s = (t1 - t0, time.perf_counter() - t1)
