@@ -20,8 +20,8 @@ import numpy as np
 from proxops.units.common import quaternion as quat
 from proxops.units.common.frames import R_O_H, CircularOrbit
 
-from .error_state import (ErrorStateFilter, UpdateResult, attitude_reset_jacobian,
-                          attitude_residual, block_white_noise, taylor_transition)
+from .error_state import (ConstantTransition, ErrorStateFilter, UpdateResult, attitude_reset_jacobian,
+                          attitude_residual, block_white_noise, identity, taylor_transition)
 from .tc_filter import cw_matrix_H
 
 
@@ -72,7 +72,7 @@ class AttitudeMEKF:
             return
         A = np.zeros((6, 6))
         A[0:3, 0:3] = -quat.skew(self.w_CI_C)
-        A[0:3, 3:6] = -np.eye(3)
+        A[0:3, 3:6] = -identity(3)
         self.q_I_C = quat.propagate(self.q_I_C, self.w_CI_C, dt)
         self.kf.predict_covariance(taylor_transition(A, dt), self._noise(dt))
 
@@ -122,6 +122,7 @@ class OrbitalKF:
         T = np.zeros((6, 6))
         T[0:3, 0:3] = T[3:6, 3:6] = R_O_H
         self._A = T @ cw_matrix_H(orbit.mean_motion_rad_s) @ T.T
+        self._cw = ConstantTransition(self._A, slice(3, 6))
         self.rv = None if r_C_O is None else np.concatenate((r_C_O, v_C_O)).astype(float)
         if P0 is None:
             P0 = np.diag([cfg.sigma_r ** 2] * 3 + [cfg.sigma_v ** 2] * 3)
@@ -135,8 +136,7 @@ class OrbitalKF:
     def predict(self, dt: float, a_C_O) -> None:
         if self.rv is None or dt <= 0.0:
             return
-        Phi = taylor_transition(self._A, dt)
-        Gamma = (np.eye(6) * dt + self._A * (0.5 * dt * dt))[:, 3:6]
+        Phi, Gamma = self._cw(dt)
         self.rv = Phi @ self.rv + Gamma @ np.asarray(a_C_O, float)
         self.kf.predict_covariance(Phi, block_white_noise(dt, self.cfg.sigma_acc ** 2))
 
@@ -150,7 +150,7 @@ class OrbitalKF:
             self.rv = z
             return UpdateResult(True, 0.0, 0.0, np.zeros(self.N))
         R = np.diag([self.cfg.sigma_r ** 2] * 3 + [self.cfg.sigma_v ** 2] * 3)
-        Phi_back = taylor_transition(self._A, -latency_s)
+        Phi_back = self._cw(-latency_s)[0]
         res = self.kf.update(z - Phi_back @ self.rv, Phi_back, R)
         if res.accepted:
             self.rv = self.rv + res.dx

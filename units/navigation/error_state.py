@@ -125,7 +125,7 @@ def attitude_reset_jacobian(dtheta) -> np.ndarray:
     """3x3 Jacobian of the attitude-error reset after applying ``dtheta`` (rad):
     first order, d(theta+)/d(theta-) = I - 0.5 [dtheta x] (Markley & Crassidis 2014,
     §6.2)."""
-    return np.eye(3) - 0.5 * quat.skew(dtheta)
+    return identity(3) - 0.5 * quat.skew(dtheta)
 
 
 def attitude_residual(q_est, q_meas) -> np.ndarray:
@@ -134,13 +134,53 @@ def attitude_residual(q_est, q_meas) -> np.ndarray:
     return quat.to_rotvec(quat.mul(quat.conj(q_est), q_meas))
 
 
+@functools.lru_cache(maxsize=None)
+def identity(n: int) -> np.ndarray:
+    """The n x n identity, built once and read-only (the filters use a few sizes
+    dozens of times a step)."""
+    eye = np.eye(n)
+    eye.flags.writeable = False
+    return eye
+
+
 def taylor_transition(A: np.ndarray, dt: float) -> np.ndarray:
     """exp(A dt) to third order. The navigation Jacobians have |A| dt << 1 at
     10 Hz (rates of a few deg/s, orbital rate 1e-3 rad/s), where this is exact to
     round-off and ~20x cheaper than scipy.linalg.expm on a 12x12."""
     Adt = A * dt
     Adt2 = Adt @ Adt
-    return np.eye(A.shape[0]) + Adt + 0.5 * Adt2 + (Adt2 @ Adt) / 6.0
+    return identity(A.shape[0]) + Adt + 0.5 * Adt2 + (Adt2 @ Adt) / 6.0
+
+
+class ConstantTransition:
+    """exp(A dt) (:func:`taylor_transition`) and the held-input matrix
+    (I dt + A dt²/2)[:, inputs] of a constant system matrix A, each built once per
+    dt: the filters propagate over the same few step sizes all run long (the CW
+    models). The matrices are given back read-only and shared."""
+
+    def __init__(self, A: np.ndarray, inputs: slice, cached: int = 16):
+        self.A = A
+        self._inputs = inputs
+        self._size = cached
+        # a plain dict (not functools.lru_cache): the filter state is copied and
+        # pickled with the FMU state
+        self._cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+
+    def __call__(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        if dt == 0.0:  # 0.0 == -0.0 as keys, but their zeros' signs may differ
+            return self._build(dt)
+        hit = self._cache.get(dt)
+        if hit is None:
+            if len(self._cache) >= self._size:  # latencies: a new dt at every frame
+                self._cache.clear()
+            hit = self._cache[dt] = self._build(dt)
+        return hit
+
+    def _build(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        Phi = taylor_transition(self.A, dt)
+        Gamma = (np.eye(self.A.shape[0]) * dt + self.A * (0.5 * dt * dt))[:, self._inputs]
+        Phi.flags.writeable = Gamma.flags.writeable = False
+        return Phi, Gamma
 
 
 def block_white_noise(dt: float, var: float) -> np.ndarray:

@@ -33,7 +33,7 @@ import numpy as np
 from proxops.units.common import quaternion as quat
 
 from .error_state import (ErrorStateFilter, UpdateResult, attitude_reset_jacobian,
-                          attitude_residual, block_white_noise, taylor_transition)
+                          attitude_residual, block_white_noise, identity, taylor_transition)
 
 
 @dataclass
@@ -167,9 +167,9 @@ class GEFilter:
 
     def _jacobian(self, x: GEState) -> np.ndarray:
         A = np.zeros((self.N, self.N))
-        A[0:3, 3:6] = np.eye(3)
+        A[0:3, 3:6] = identity(3)
         A[6:9, 6:9] = -quat.skew(x.w_GE_G)
-        A[6:9, 9:12] = np.eye(3)
+        A[6:9, 9:12] = identity(3)
         return A
 
     def predict(self, dt: float) -> None:
@@ -190,7 +190,7 @@ class GEFilter:
         x, z = self.x, m.state
         y = np.concatenate((z.r_GE_E - x.r_GE_E, z.v_GE_E - x.v_GE_E,
                             attitude_residual(x.q_E_G, z.q_E_G), z.w_GE_G - x.w_GE_G))
-        res = self.kf.update(y, np.eye(self.N), m.R)
+        res = self.kf.update(y, identity(self.N), m.R)
         if res.accepted:
             self._apply(res.dx)
         return res
@@ -202,7 +202,7 @@ class GEFilter:
         x, z = self.x, m.state
         rows = np.r_[3:6, 9:12]
         y = np.concatenate((z.v_GE_E - x.v_GE_E, z.w_GE_G - x.w_GE_G))
-        res = self.kf.update(y, np.eye(self.N)[rows], m.R[np.ix_(rows, rows)])
+        res = self.kf.update(y, identity(self.N)[rows], m.R[np.ix_(rows, rows)])
         if res.accepted:
             self._apply(res.dx)
         return res

@@ -29,6 +29,7 @@ from proxops.units.common.arm_model import Q_Z_TO_X, Arm
 from proxops.units.common.frames import R_H_O, R_O_H, CircularOrbit, q_O_H
 
 from .absolute import AttitudeConfig, AttitudeMEKF, OrbitalConfig, OrbitalKF
+from .error_state import identity
 from .ge_filter import GEConfig, GEFilter, compose_fk_measurement
 from .joints import JointFilter
 from .rate_filter import RateFilter
@@ -247,6 +248,8 @@ class Navigation:
         self._jac = None
         self._dt = 0.01
         self._t_init: float | None = None
+        self._q_I_O_memo: tuple = (None, None)  # (t, q_I_O(t)) of the last q_O_C
+        self._q_O_C_memo: tuple = (None, None)  # ((t, q_I_C bytes), q_O_C)
 
     # ---------------------------------------------------------------- helpers
     def _ensure_started(self, t: float) -> None:
@@ -260,7 +263,19 @@ class Navigation:
         self.orb.kf.P = np.diag([(10 * p.gnss_sigma_r) ** 2] * 3 + [(10 * p.gnss_sigma_v) ** 2] * 3)
 
     def q_O_C(self, t: float) -> np.ndarray:
-        return quat.normalize(quat.mul(quat.conj(self.orbit.q_I_O(t)), self.att.q_I_C))
+        """The chaser attitude in O at t from the attitude filter's q_I_C. A step
+        asks for it three times (the force input at t, the measurements and the
+        outputs at t + dt) and the next step again at its start: the last
+        result is kept (read-only) and given back while t and q_I_C are the same."""
+        q_I_C = self.att.q_I_C
+        key = (t, q_I_C.tobytes())
+        if self._q_O_C_memo[0] != key:
+            if self._q_I_O_memo[0] != t:
+                self._q_I_O_memo = (t, self.orbit.q_I_O(t))
+            q_O_C = quat.normalize(quat.mul(quat.conj(self._q_I_O_memo[1]), q_I_C))
+            q_O_C.flags.writeable = False
+            self._q_O_C_memo = (key, q_O_C)
+        return self._q_O_C_memo[1]
 
     def _accel(self, u, q_O_C) -> tuple[np.ndarray, np.ndarray]:
         F_C = _vector(u, "F_cmd_C", 3)
@@ -417,8 +432,8 @@ class Navigation:
         M[0:3, 0:3] = -R_C_H
         M[3:6, 3:6] = -R_C_H
         M[3:6, 0:3] = quat.skew(w_CO_C) @ R_C_H
-        M[6:9, 6:9] = np.eye(3)
-        M[9:12, 9:12] = np.eye(3)
+        M[6:9, 6:9] = identity(3)
+        M[9:12, 9:12] = identity(3)
         M[9:12, 6:9] = -quat.skew(u_T)
         return r_T_C, x.q_C_T, v_TC_C, w_TC_T, M @ self.tc.kf.P @ M.T
 

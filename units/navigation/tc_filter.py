@@ -33,8 +33,8 @@ import numpy as np
 from proxops.units.common import quaternion as quat
 from proxops.units.common.frames import R_H_O, R_O_H
 
-from .error_state import (ErrorStateFilter, UpdateResult, attitude_reset_jacobian,
-                          attitude_residual, block_white_noise, taylor_transition)
+from .error_state import (ConstantTransition, ErrorStateFilter, UpdateResult, attitude_reset_jacobian,
+                          attitude_residual, block_white_noise, identity, taylor_transition)
 
 RATE_CONSTANT = 0  # Eq. 6
 RATE_EULER = 1  # Eq. 7
@@ -105,6 +105,7 @@ class TCFilter:
     def __init__(self, config: TCConfig, state: TCState | None = None, P0=None):
         self.cfg = config
         self._A_cw = cw_matrix_H(config.mean_motion_rad_s)
+        self._cw = ConstantTransition(self._A_cw, slice(3, 6))
         self.x: TCState | None = state.copy() if state is not None else None
         self.kf = ErrorStateFilter(self.N, np.eye(self.N) if P0 is None else P0,
                                    config.gate_probability, config.max_consecutive_rejections,
@@ -124,9 +125,8 @@ class TCFilter:
 
     def propagate_state(self, x: TCState, dt: float, a_C_H, w_CI_C) -> TCState:
         """Nominal state after dt (may be negative: back-propagation for latency)."""
-        Phi = taylor_transition(self._A_cw, dt)
         # input matrix integrated over dt (a held constant): (I dt + A dt^2/2) B
-        Gamma = (np.eye(6) * dt + self._A_cw * (0.5 * dt * dt))[:, 3:6]
+        Phi, Gamma = self._cw(dt)
         rv = Phi @ np.concatenate((x.r_CT_H, x.v_CT_H)) + Gamma @ np.asarray(a_C_H, float)
         # target rate: RK2 (midpoint); |w| dt ~ 5e-3 rad at 10 Hz
         w0 = x.w_TI_T
@@ -143,7 +143,7 @@ class TCFilter:
         A = np.zeros((self.N, self.N))
         A[0:6, 0:6] = self._A_cw
         A[6:9, 6:9] = -quat.skew(x.w_TI_T)
-        A[6:9, 9:12] = np.eye(3)
+        A[6:9, 9:12] = identity(3)
         if self.cfg.rate_model == RATE_EULER:
             I = self.cfg.I_T
             A[9:12, 9:12] = -self.cfg.I_T_inv @ (quat.skew(x.w_TI_T) @ I - quat.skew(I @ x.w_TI_T))
