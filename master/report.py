@@ -110,18 +110,21 @@ def _window(spec: dict, signals: SignalSet, where: str, span: RunSpan = RunSpan(
             strict=False) -> tuple[float, float]:
     """[t0, t1] from ``window``, narrowed by ``from_first`` / ``until_first`` events.
     With ``strict``, a window the log does not cover raises NotEvaluated."""
-    if strict:
-        _check_window_end(spec, span)
     events = {k: _first_true(signals, spec[k], where) for k in ("from_first", "until_first")
               if k in spec}
     if strict:
+        _check_window_end(spec, span, events.get("until_first"))
         _check_events(spec, span, events)
     return narrowed_window(spec, events)
 
 
-def _check_window_end(spec: dict, span: RunSpan) -> None:
-    """NotEvaluated when the window ends after the run did."""
+def _check_window_end(spec: dict, span: RunSpan, until_s: float | None = None) -> None:
+    """NotEvaluated when the window ends after the run did; an ``until_first``
+    event the run reached (``until_s``) ends it there (a phase-A mean of a run
+    shortened past the grasp is the full run's)."""
     hi = spec.get("window", [-math.inf, math.inf])[1]
+    if until_s is not None:
+        hi = min(hi, until_s)
     if min(hi, span.stop_s) > span.reached_s + 1e-9:
         end = f"{hi:g} s" if math.isfinite(hi) else f"the scenario's stop time, {span.stop_s:g} s"
         raise NotEvaluated(f"its window ends at {end}, the run ended at {span.reached_s:g} s")
@@ -202,7 +205,7 @@ PASS, FAIL, NOT_EVALUATED = "pass", "fail", "not evaluated"
 def _live_value(spec: dict, verdict, span: RunSpan):
     """A ``signal`` requirement's value as the run's on-line check found it (live.py):
     the same window rules as from the log, not read again."""
-    _check_window_end(spec, span)
+    _check_window_end(spec, span, verdict.closed_s)
     _check_events(spec, span, {"from_first": verdict.opened_s, "until_first": verdict.closed_s})
     return verdict.value
 

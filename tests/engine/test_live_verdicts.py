@@ -77,4 +77,7 @@ def test_a_shortened_run_leaves_a_later_window_not_evaluated(tmp_path, demo_fmus
     live = {r["name"]: r for r in summary["requirements"]}
     later = live["decay above 0.01 in [1, 2] s"]
     assert later["status"] == "not evaluated" and "ends at 2 s" in later["reason"]
+    # a window its until_first event closed (at 1 s) inside the run is judged, as in a full run
+    closed = live["decay above 0.5 until 1 s"]
+    assert closed["status"] == "fail" and closed["value"] == pytest.approx(math.exp(-1.0), rel=1e-12)
     assert live == {r["name"]: r for r in _from_log(path, tmp_path / "out", summary)}

@@ -26,6 +26,12 @@ signal = "a.y"
 window = [0.0, 1.0]
 
 [[metrics]]
+name = "y_mean_until_low"
+signal = "a.y"
+reduce = "mean"
+until_first = "a.y < 0.8"
+
+[[metrics]]
 name = "first_low"
 signal = "a.y"
 reduce = "at_first"
@@ -86,6 +92,14 @@ def test_shortened_run_does_not_judge_what_it_did_not_reach(tmp_path, demo_fmus,
         assert req[name]["status"] == "not evaluated" and req[name]["passed"] is None
         assert req[name]["value"] is None and "the run ended at 2 s" in req[name]["reason"]
     assert s["metrics"]["y_at_8"] is None and "8 s" in s["metrics_not_evaluated"]["y_at_8"]
+    # a window closed by an event the run reached (y < 0.8 near 0.7 s) is the full run's
+    full = tmp_path / "full"
+    assert cli.main(["run", str(_scenario(demo_fmus, scenario_file)), "--out", str(full), "--quiet"]) == 0
+    whole = json.loads((full / "summary.json").read_text())["metrics"]["y_mean_until_low"]
+    assert 0.8 < whole < 1.0 and s["metrics"]["y_mean_until_low"] == whole
+    capsys.readouterr()
+    assert cli.main(["run", str(_scenario(demo_fmus, scenario_file)), "--out", str(out),
+                     "--quiet", "--stop-time", "2"]) == 0
     printed = capsys.readouterr().out
     assert "[NOT EVALUATED] at 8 s" in printed and "[FAIL]" not in printed
     # --strict does not count "not evaluated" as a pass
