@@ -97,24 +97,38 @@ class ReactionWheelAssembly:
         if command.shape != (3,) or not np.all(np.isfinite(command)):
             raise ValueError(f"tau_rw_cmd_C must be three finite torques, got {tau_rw_cmd_C!r}")
         tau_target, torque_limited = self.wheel_torque_commands(command)
-        wheel_impulse = np.zeros(N_WHEELS)  # integral of net torque on each wheel
+        # The 1 kHz loop runs on Python floats, wheel by wheel: on four values the
+        # ~20 numpy calls per tick cost ten times the arithmetic (a 10 ms step:
+        # README "Cost"). Each operation is the vectorised update's, in its
+        # order, and tanh is still numpy's (one call on the four speeds; libm's
+        # may round differently), so the results are the same bit for bit.
+        p = self.p
+        lag, speed_max, inertia = self.lag, self.speed_max_rad_s, p.inertia_kgm2
+        coulomb, viscous, smoothing = p.coulomb_friction_Nm, p.viscous_friction_Nms, p.coulomb_smoothing_rad_s
+        target = tau_target.tolist()
+        motor = self.motor_torque_Nm.tolist()
+        speed = self.speed_rad_s.tolist()
+        impulse = [0.0] * N_WHEELS  # integral of net torque on each wheel
+        wheels = range(N_WHEELS)
         speed_limited = False
         for span, tick in self.clock.advance(t_s + dt_s):
             if tick:
-                self.motor_torque_Nm = tau_target + (self.motor_torque_Nm - tau_target) * self.lag
-            drive = self.motor_torque_Nm
-            # the drive cannot push a wheel past its speed limit (back-EMF / software limit)
-            at_limit = (np.abs(self.speed_rad_s) >= self.speed_max_rad_s) & (drive * self.speed_rad_s > 0)
-            if at_limit.any():   # rare: copy and mask only then (this loop runs at 1 kHz)
-                drive = drive.copy()
-                drive[at_limit] = 0.0
-                speed_limited = True
-            net = drive + self.friction_Nm(self.speed_rad_s)
-            self.speed_rad_s = self.speed_rad_s + net * span / self.p.inertia_kgm2
-            wheel_impulse += net * span
+                motor = [target[i] + (motor[i] - target[i]) * lag for i in wheels]
+            coulomb_shape = np.tanh(np.array(speed) / smoothing).tolist()
+            for i in wheels:
+                drive, w = motor[i], speed[i]
+                # the drive cannot push a wheel past its speed limit (back-EMF / software limit)
+                if abs(w) >= speed_max and drive * w > 0:
+                    drive = 0.0
+                    speed_limited = True
+                net = drive + -(coulomb * coulomb_shape[i] + viscous * w)
+                speed[i] = w + net * span / inertia
+                impulse[i] += net * span
+        self.motor_torque_Nm = np.array(motor)
+        self.speed_rad_s = np.array(speed)
         self.saturated = torque_limited or speed_limited
         return {
-            "tau_rw_C": -(self.A @ wheel_impulse) / dt_s,
+            "tau_rw_C": -(self.A @ np.array(impulse)) / dt_s,
             **self.state_outputs(),
         }
 
