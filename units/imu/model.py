@@ -17,6 +17,7 @@ Defaults: Safran Sensonor STIM300 datasheet (10 g accelerometers), see README.md
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -78,7 +79,18 @@ def stim300_accel() -> InertialChannelParams:
 
 
 class InertialChannel:
-    """One triad's error model, with its own random stream."""
+    """One triad's error model, with its own random stream.
+
+    A sample is a dozen operations on three numbers: they run on Python floats
+    (numpy's per-call cost on 3-vectors was ~10 times the arithmetic: README
+    "Cost"), with the same operations in the same order as the vectorised
+    form, the gain product still numpy's and the normal draws taken from a
+    block drawn ahead from the same stream (standard_normal fills a block with
+    the numbers successive calls would return), so the samples are the same
+    bit for bit."""
+
+    #: steps of normal draws taken from the stream at once
+    DRAW_BLOCK_STEPS = 64
 
     def __init__(self, p: InertialChannelParams, rng: np.random.Generator, label: str):
         p.check(label)
@@ -86,13 +98,27 @@ class InertialChannel:
         self.rng = rng
         self.sigma_gm = p.bias_instability / GM_ALLAN_MIN_FACTOR
         self.turn_on_bias = p.turn_on_bias_sigma * rng.standard_normal(3)
-        self.bias_gm = self.sigma_gm * rng.standard_normal(3)  # start stationary
-        self.bias_rw = np.zeros(3)
+        self._bias_gm = (self.sigma_gm * rng.standard_normal(3)).tolist()  # start stationary
+        self._bias_rw = [0.0, 0.0, 0.0]
         scale = 1.0 + p.scale_factor_sigma * rng.standard_normal(3)
         tilt = p.misalignment_sigma_rad * rng.standard_normal((3, 3))
         np.fill_diagonal(tilt, 0.0)  # off-diagonal terms: each axis leaning towards the others
         self.gain = (np.eye(3) + tilt) * scale  # columns scaled: (I + M) diag(1 + S)
+        self._turn_on = self.turn_on_bias.tolist()
         self._constants: tuple | None = None
+        # per sample: 3 draws for the Gauss-Markov bias (if any), 3 for the random
+        # walk (if any), 3 for the white noise, in that order
+        self._draws_per_step = 3 * (1 + (self.sigma_gm > 0) + (p.bias_random_walk > 0))
+        self._draws: list = []
+        self._next_draw = 0
+
+    @property
+    def bias_gm(self) -> np.ndarray:
+        return np.array(self._bias_gm)
+
+    @property
+    def bias_rw(self) -> np.ndarray:
+        return np.array(self._bias_rw)
 
     @property
     def bias(self) -> np.ndarray:
@@ -107,24 +133,46 @@ class InertialChannel:
         if cached is None or cached[0] != dt_s:
             p = self.p
             phi = np.exp(-dt_s / p.bias_correlation_s)
-            cached = self._constants = (dt_s, phi, self.sigma_gm * np.sqrt(1 - phi * phi),
-                                        p.bias_random_walk * np.sqrt(dt_s), p.white_noise / np.sqrt(dt_s))
+            cached = self._constants = (dt_s, float(phi), float(self.sigma_gm * np.sqrt(1 - phi * phi)),
+                                        float(p.bias_random_walk * np.sqrt(dt_s)),
+                                        float(p.white_noise / np.sqrt(dt_s)))
         return cached[1:]
 
-    def _advance_bias(self, dt_s: float) -> None:
-        phi, gm_drive, rw_drive, _ = self._step_constants(dt_s)
-        if self.sigma_gm > 0:
-            self.bias_gm = phi * self.bias_gm + gm_drive * self.rng.standard_normal(3)
-        if self.p.bias_random_walk > 0:
-            self.bias_rw = self.bias_rw + rw_drive * self.rng.standard_normal(3)
+    def _step_draws(self) -> list:
+        """This sample's standard normal draws (see _draws_per_step)."""
+        if self._next_draw == len(self._draws):
+            self._draws = self.rng.standard_normal((self.DRAW_BLOCK_STEPS, self._draws_per_step)).tolist()
+            self._next_draw = 0
+        row = self._draws[self._next_draw]
+        self._next_draw += 1
+        return row
 
     def measure(self, truth, dt_s: float) -> np.ndarray:
-        self._advance_bias(dt_s)
-        noise = self._step_constants(dt_s)[3] * self.rng.standard_normal(3)
-        value = self.gain @ np.asarray(truth, dtype=float) + self.bias + noise
-        if self.p.resolution > 0:
-            value = np.round(value / self.p.resolution) * self.p.resolution
-        return value
+        phi, gm_drive, rw_drive, noise_scale = self._step_constants(dt_s)
+        z = self._step_draws()
+        k = 0
+        if self.sigma_gm > 0:
+            self._bias_gm = [phi * b + gm_drive * n for b, n in zip(self._bias_gm, z[0:3])]
+            k = 3
+        if self.p.bias_random_walk > 0:
+            self._bias_rw = [b + rw_drive * n for b, n in zip(self._bias_rw, z[k:k + 3])]
+            k += 3
+        sensed = (self.gain @ np.asarray(truth, dtype=float)).tolist()
+        value = [g + (t + gm + rw) + noise_scale * n for g, t, gm, rw, n in
+                 zip(sensed, self._turn_on, self._bias_gm, self._bias_rw, z[k:k + 3])]
+        resolution = self.p.resolution
+        if resolution > 0:
+            value = [_rint(v / resolution) * resolution for v in value]
+        return np.array(value)
+
+
+def _rint(x: float) -> float:
+    """np.rint of one float (half to even, the sign of a zero kept, inf and NaN
+    unchanged): Python's round() rounds half to even too but returns an int,
+    which has no -0."""
+    if not math.isfinite(x):
+        return x
+    return math.copysign(float(round(x)), x)
 
 
 @dataclass
@@ -150,7 +198,8 @@ class Imu:
         if dt_s <= 0:
             raise ValueError(f"communication step must be positive, got {dt_s} s")
         for name, v in (("w_CI_C", w_CI_C), ("f_imu_C", f_imu_C)):
-            if np.shape(v) != (3,) or not np.all(np.isfinite(v)):
+            if np.shape(v) != (3,) or not (math.isfinite(v[0]) and math.isfinite(v[1])
+                                           and math.isfinite(v[2])):
                 raise ValueError(f"IMU input {name} must be three finite values, got {v!r}")
         return {"w_meas_C": self.gyro.measure(w_CI_C, dt_s), "f_meas_C": self.accel.measure(f_imu_C, dt_s)}
 
