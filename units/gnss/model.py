@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from proxops.units.common.checks import finite_vector
 from proxops.units.common.sampling import TIME_EPS_S, TickClock
 
 
@@ -58,10 +59,10 @@ class GnssReceiver:
         self.period_s = 1.0 / p.update_rate_Hz
 
     @staticmethod
-    def _check(name, v) -> np.ndarray:
-        v = np.asarray(v, dtype=float)
-        if v.shape != (3,) or not np.all(np.isfinite(v)):
-            raise ValueError(f"GNSS input {name} must be three finite values, got {v!r}")
+    def _check(name, value) -> np.ndarray:
+        v = finite_vector(value, 3)
+        if v is None:
+            raise ValueError(f"GNSS input {name} must be three finite values, got {value!r}")
         return v
 
     def _fix(self, t_fix: float, r, v) -> None:

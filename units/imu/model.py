@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from proxops.units.common.checks import finite_vector
+
 DEG = np.pi / 180.0
 HOUR_S = 3600.0
 G0 = 9.80665
@@ -198,8 +200,7 @@ class Imu:
         if dt_s <= 0:
             raise ValueError(f"communication step must be positive, got {dt_s} s")
         for name, v in (("w_CI_C", w_CI_C), ("f_imu_C", f_imu_C)):
-            if np.shape(v) != (3,) or not (math.isfinite(v[0]) and math.isfinite(v[1])
-                                           and math.isfinite(v[2])):
+            if finite_vector(v, 3) is None:
                 raise ValueError(f"IMU input {name} must be three finite values, got {v!r}")
         return {"w_meas_C": self.gyro.measure(w_CI_C, dt_s), "f_meas_C": self.accel.measure(f_imu_C, dt_s)}
 

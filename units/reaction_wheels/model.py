@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from proxops.units.common.checks import finite_vector
 from proxops.units.common.sampling import TickClock
 
 N_WHEELS = 4
@@ -93,8 +94,8 @@ class ReactionWheelAssembly:
     def step(self, t_s: float, dt_s: float, tau_rw_cmd_C) -> dict:
         if dt_s <= 0:
             raise ValueError(f"communication step must be positive, got {dt_s} s")
-        command = np.asarray(tau_rw_cmd_C, dtype=float)
-        if command.shape != (3,) or not np.all(np.isfinite(command)):
+        command = finite_vector(tau_rw_cmd_C, 3)
+        if command is None:
             raise ValueError(f"tau_rw_cmd_C must be three finite torques, got {tau_rw_cmd_C!r}")
         tau_target, torque_limited = self.wheel_torque_commands(command)
         # The 1 kHz loop runs on Python floats, wheel by wheel: on four values the

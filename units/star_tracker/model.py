@@ -21,6 +21,7 @@ Defaults: SSTL Rigel-L, 4 Hz mode (3 arcsec across, 28 arcsec around boresight,
 """
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass
 
@@ -99,9 +100,13 @@ class StarTracker:
 
     def _check_input(self, q_I_C) -> np.ndarray:
         q = np.asarray(q_I_C, dtype=float)
-        if q.shape != (4,) or not np.all(np.isfinite(q)) or abs(np.linalg.norm(q) - 1.0) > 1e-3:
+        # sqrt(q . q) is what np.linalg.norm computes for a 1-D real array, once
+        # here instead of twice through its argument handling (a third of this
+        # unit's step); a NaN or infinite element makes it non-finite
+        norm = math.sqrt(q.dot(q)) if q.shape == (4,) else math.nan
+        if not (math.isfinite(norm) and abs(norm - 1.0) <= 1e-3):
             raise ValueError(f"star tracker input q_I_C must be a finite unit quaternion, got {q_I_C!r}")
-        return q / np.linalg.norm(q)
+        return q / norm
 
     def outputs(self) -> dict:
         q, valid, t_sample = self.output

@@ -1,0 +1,25 @@
+"""finite_vector: the per-step input check of the sensor and actuator models."""
+import numpy as np
+import pytest
+
+from proxops.units.common.checks import finite_vector
+
+
+def test_a_finite_vector_of_the_size_comes_back_as_floats():
+    v = finite_vector([1, 2.5, -3], 3)
+    assert v.dtype == np.float64 and v.tolist() == [1.0, 2.5, -3.0]
+    assert finite_vector(np.array([1e308, -1e308, 0.0]), 3) is not None   # huge but finite
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_a_non_finite_element_anywhere_is_refused(bad):
+    for i in range(4):
+        v = np.zeros(4)
+        v[i] = bad
+        assert finite_vector(v, 4) is None
+        assert np.isfinite(np.delete(v, i)).all()   # the oracle agrees: only i is bad
+
+
+@pytest.mark.parametrize("value", [[1.0, 2.0], [[1.0, 2.0, 3.0]], 1.0, np.zeros((3, 1))])
+def test_another_shape_is_refused(value):
+    assert finite_vector(value, 3) is None
