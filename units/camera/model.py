@@ -74,7 +74,7 @@ class CameraConfig:
     save_frames: bool = False
     frame_dir: str = "frames"
     frame_tag: str = "camera"
-    frame_png: bool = False  # False: JPEG (quality 90)
+    frame_png: bool = False  # False: JPEG (log_jpeg)
     debug_overlay: bool = False
 
     def __post_init__(self):
@@ -238,18 +238,54 @@ class CameraModel:
 
     def _save(self, image, m: vs.Measurement, t_ns: int) -> None:
         os.makedirs(self.cfg.frame_dir, exist_ok=True)
-        out = vs.draw_overlay(image, self.cfg.camera, m) if self.cfg.debug_overlay else image
-        # JPEG quality 90 with optimised Huffman tables: the same quantised
-        # coefficients, so the same decoded pixels as plain quality 90, in ~15 %
-        # fewer bytes (docs/master.md, Recording)
-        params = [] if self.cfg.frame_png else [cv2.IMWRITE_JPEG_QUALITY, 90, cv2.IMWRITE_JPEG_OPTIMIZE, 1]
+        if self.cfg.debug_overlay:  # the colour debug picture: JPEG quality 90
+            ok, buf = cv2.imencode(".jpg", vs.draw_overlay(image, self.cfg.camera, m),
+                                   [cv2.IMWRITE_JPEG_QUALITY, 90, cv2.IMWRITE_JPEG_OPTIMIZE, 1])
+            data = buf.tobytes() if ok else None
+        elif self.cfg.frame_png:
+            ok, buf = cv2.imencode(".png", image)
+            data = buf.tobytes() if ok else None
+        else:
+            data = log_jpeg(image, self.cfg.optics.read_noise_dn)
         path = self.frame_path(t_ns)
         # write a dot-file first, then rename: the recorder (which ignores
         # dot-files) never picks up a half-written frame
         tmp = os.path.join(os.path.dirname(path), "." + os.path.basename(path))
-        if not cv2.imwrite(tmp, out, params):
-            raise OSError(f"camera {self.cfg.frame_tag}: cannot write frame {path}")
+        if data is None:
+            raise OSError(f"camera {self.cfg.frame_tag}: cannot encode frame {path}")
+        with open(tmp, "wb") as f:
+            f.write(data)
         os.replace(tmp, path)
+
+
+# the JPEG quantisation table of the logged frames: one step of 8 for every DCT
+# coefficient, so a block's mean (DC = 8 x mean) keeps 1 DN steps and fine detail
+# is kept as finely as the broad shading (a visual table quantises it coarsest)
+_LOG_QTABLE = [8] * 64
+
+
+def log_jpeg(gray: np.ndarray, read_noise_dn: float) -> bytes:
+    """The camera frame as it goes into the run's log (grayscale JPEG).
+
+    The frames are flat surfaces plus the sensor's read noise, and the noise is
+    what a JPEG spends its bytes on (at quality 90, ~80 kB of a 1024 x 1024
+    frame). The read noise is smoothed first by an edge-preserving (bilateral)
+    filter whose range is 3 sigma of the noise -- steps in the scene larger than
+    that are kept -- and the result is encoded with a flat quantisation table.
+    Against the noise-free scene the logged frame is closer (PSNR and SSIM) than
+    quality 90 of the raw frame, in ~1/5 of the bytes (docs/master.md,
+    Recording sizes); the noise itself is not kept (frame_png keeps the exact
+    frame). Pillow writes it: OpenCV's encoder takes no quantisation table."""
+    import io
+
+    from PIL import Image
+
+    img = np.ascontiguousarray(gray)
+    if read_noise_dn > 0.0:
+        img = cv2.bilateralFilter(img, 5, 3.0 * float(read_noise_dn), 3.0)
+    out = io.BytesIO()
+    Image.fromarray(img).save(out, "JPEG", qtables=[_LOG_QTABLE], optimize=True)
+    return out.getvalue()
 
 
 def measurement_outputs(m: vs.Measurement, t_image: float) -> dict:

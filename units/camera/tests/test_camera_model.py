@@ -7,7 +7,7 @@ import numpy as np
 
 from proxops.units.camera import testing
 from proxops.units.camera.tests import scenario_configs as cameras
-from proxops.units.camera.model import CameraModel
+from proxops.units.camera.model import CameraModel, log_jpeg
 from proxops.units.common import quaternion as quat
 
 
@@ -50,12 +50,12 @@ def test_frames_are_saved_with_documented_names(tmp_path):
 def test_plain_frame_written_by_a_worker_is_there_when_the_step_returns(tmp_path):
     """Without the overlay the frame is encoded in a worker thread while the
     markers are detected: its file exists when step() returns and holds the
-    JPEG of the image the pipeline measured."""
+    log JPEG (model.log_jpeg) of the image the pipeline measured."""
     model = CameraModel(cameras.sc2_body(save_frames=True, frame_dir=str(tmp_path), frame_tag="cs"))
     out = model.step(0.5, _poses(model), 0.7)
     assert out["valid"] and sorted(os.listdir(tmp_path)) == ["cs_0000500000000.jpg"]
-    expected = cv2.imencode(".jpg", model.last_image, [cv2.IMWRITE_JPEG_QUALITY, 90, cv2.IMWRITE_JPEG_OPTIMIZE, 1])[1]
-    assert (tmp_path / "cs_0000500000000.jpg").read_bytes() == expected.tobytes()
+    expected = log_jpeg(model.last_image, model.cfg.optics.read_noise_dn)
+    assert (tmp_path / "cs_0000500000000.jpg").read_bytes() == expected
 
 
 def test_a_frame_that_cannot_be_written_stops_the_step(tmp_path):
