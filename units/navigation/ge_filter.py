@@ -72,6 +72,11 @@ class GEConfig:
         self.R_F_G = quat.dcm(self.q_G_F).T
         self.R_cam = np.diag(np.concatenate((np.asarray(self.sigma_r_S, float) ** 2,
                                              np.asarray(self.sigma_att_F, float) ** 2)))
+        # constants of the FK pseudo-measurement, built once (it runs every step)
+        self.R_G_T = quat.dcm(self.q_T_G).T
+        self.S_rG = quat.skew(self.r_G_T)
+        self.R_fk = np.diag([self.sigma_fk_r ** 2] * 3 + [self.sigma_fk_v ** 2] * 3
+                            + [self.sigma_fk_att ** 2] * 3 + [self.sigma_fk_w ** 2] * 3)
 
 
 @dataclass
@@ -107,7 +112,7 @@ def compose_fk_measurement(cfg: GEConfig, *, r_E_C, q_C_E, v_EC_C, w_EC_E,
     R_E_C = quat.dcm(q_C_E).T
     r_G_C = r_T_C + R_C_T @ cfg.r_G_T
     q_C_G = quat.mul(q_C_T, cfg.q_T_G)
-    R_G_T = quat.dcm(cfg.q_T_G).T
+    R_G_T = cfg.R_G_T
     r_GE_E = R_E_C @ (r_G_C - r_E_C)
     q_E_G = quat.mul(quat.conj(q_C_E), q_C_G)
     # rates: w_GC (in C) = R_C_T w_TC_T ; w_EC (in C) = R_C_E w_EC_E
@@ -117,19 +122,21 @@ def compose_fk_measurement(cfg: GEConfig, *, r_E_C, q_C_E, v_EC_C, w_EC_E,
     # derivative of r_GE_E seen from E: R_E_C [(v_G - v_E) - w_EC x (r_G - r_E)]
     v_GE_E = R_E_C @ (v_GC_C - v_EC_C - quat.cross(w_EC_C, r_G_C - r_E_C))
     w_GE_G = R_G_T @ w_TC_T - quat.dcm(q_E_G).T @ w_EC_E
-    J = fk_jacobian(cfg, q_C_E=q_C_E, q_C_T=q_C_T, w_TC_T=w_TC_T, w_EC_C=w_EC_C)
-    R = J @ P_TC_C @ J.T + np.diag([cfg.sigma_fk_r ** 2] * 3 + [cfg.sigma_fk_v ** 2] * 3
-                                   + [cfg.sigma_fk_att ** 2] * 3 + [cfg.sigma_fk_w ** 2] * 3)
+    J = _fk_jacobian(cfg, R_C_T, R_E_C, w_TC_T, w_EC_C)
+    R = J @ P_TC_C @ J.T + cfg.R_fk
     return FKPseudoMeasurement(GEState(r_GE_E, v_GE_E, quat.normalize(q_E_G), w_GE_G), R)
 
 
 def fk_jacobian(cfg: GEConfig, *, q_C_E, q_C_T, w_TC_T, w_EC_C) -> np.ndarray:
     """12x12 first-order map from the T/C errors [d r_T_C, d v_TC_C, dtheta_T,
     d w_TC_T] to the errors of the FK pseudo-measurement [r, v, dtheta_G, w]."""
-    R_C_T = quat.dcm(q_C_T)
-    R_E_C = quat.dcm(q_C_E).T
-    R_G_T = quat.dcm(cfg.q_T_G).T
-    S_rG = quat.skew(cfg.r_G_T)
+    return _fk_jacobian(cfg, quat.dcm(q_C_T), quat.dcm(q_C_E).T, w_TC_T, w_EC_C)
+
+
+def _fk_jacobian(cfg: GEConfig, R_C_T, R_E_C, w_TC_T, w_EC_C) -> np.ndarray:
+    """:func:`fk_jacobian` on the rotations the composition has already built."""
+    R_G_T = cfg.R_G_T
+    S_rG = cfg.S_rG
     W_EC_C = quat.skew(w_EC_C)
     J = np.zeros((12, 12))
     J[0:3, 0:3] = R_E_C

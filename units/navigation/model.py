@@ -250,6 +250,7 @@ class Navigation:
         self._t_init: float | None = None
         self._q_I_O_memo: tuple = (None, None)  # (t, q_I_O(t)) of the last q_O_C
         self._q_O_C_memo: tuple = (None, None)  # ((t, q_I_C bytes), q_O_C)
+        self._q_C_H_memo: tuple = (None, None)  # (q_O_C, q_C_H)
 
     # ---------------------------------------------------------------- helpers
     def _ensure_started(self, t: float) -> None:
@@ -276,6 +277,16 @@ class Navigation:
             q_O_C.flags.writeable = False
             self._q_O_C_memo = (key, q_O_C)
         return self._q_O_C_memo[1]
+
+    def _q_C_H(self, q_O_C) -> np.ndarray:
+        """q_C_H for a q_O_C given by :meth:`q_O_C` (the T/C update, its
+        re-expression for G/E and the camera prediction each need it): kept with
+        the q_O_C it was made from."""
+        if self._q_C_H_memo[0] is not q_O_C:
+            q_C_H = quat.mul(quat.conj(q_O_C), q_O_H)
+            q_C_H.flags.writeable = False
+            self._q_C_H_memo = (q_O_C, q_C_H)
+        return self._q_C_H_memo[1]
 
     def _accel(self, u, q_O_C) -> tuple[np.ndarray, np.ndarray]:
         F_C = _vector(u, "F_cmd_C", 3)
@@ -343,13 +354,14 @@ class Navigation:
         rate = self.p.gnss_update_rate_Hz
         return np.floor((t - self.p.gnss_latency_s) * rate + 1e-6) / rate
 
-    def _tc_update(self, t: float, u: dict, q_O_C, a_H, w_CI_C) -> None:
+    def _tc_update(self, t: float, u: dict, q_O_C, w_CI_C) -> None:
         if not bool(u["cs_valid"]) or float(u["cs_t_image"]) <= self.last_cs_time:
             return
+        _, a_H = self._accel(u, q_O_C)  # only a new frame needs it (the step checked u)
         t_img = float(u["cs_t_image"])
         self.last_cs_time = t_img
         r, q = _vector(u, "cs_r_F_S", 3), _unit_quaternion(u, "cs_q_S_F")
-        q_C_H = quat.mul(quat.conj(q_O_C), q_O_H)
+        q_C_H = self._q_C_H(q_O_C)
         if not self.tc.initialised:
             p = self.p
             sig_att = max(3.0 * float(np.max(p.cs_sigma_att)), 1e-3)
@@ -421,7 +433,7 @@ class Navigation:
     def _tc_in_C(self, q_O_C, w_CI_C, t: float):
         """T/C estimate re-expressed for the G/E composition, and its covariance."""
         x = self.tc.x
-        R_C_H = quat.dcm(quat.mul(quat.conj(q_O_C), q_O_H))
+        R_C_H = quat.dcm(self._q_C_H(q_O_C))
         w_CO_C = w_CI_C - quat.rotate(quat.conj(q_O_C), self.orbit.w_OI_O())
         r_T_C = -(R_C_H @ x.r_CT_H)
         v_TC_C = -(R_C_H @ x.v_CT_H) - quat.cross(w_CO_C, r_T_C)
@@ -516,12 +528,12 @@ class Navigation:
         self.rate.predict(dt)
         self.rate.update(w_CI_C)
         q_O_C = self.q_O_C(t)
-        a_O, a_H = self._accel(u, q_O_C)
-        self._tc_update(t, u, q_O_C, a_H, w_CI_C)
+        self._tc_update(t, u, q_O_C, w_CI_C)
         self._ge_update(t, u, q_O_C, w_CI_C)
 
     # ---------------------------------------------------------------- public API
     def initial(self, t: float, u: dict) -> dict:
+        _vector(u, "F_cmd_C", 3)  # checked as every step checks it
         self._measure(t, u, 0.0)
         return self.outputs(t, 0.1)
 
@@ -543,17 +555,18 @@ class Navigation:
     def outputs(self, t: float, dt: float) -> dict:
         p = self.p
         q_O_C = self.q_O_C(t)
-        R_C_O = quat.dcm(q_O_C).T
+        R_O_C = quat.dcm(q_O_C)
+        R_C_O = R_O_C.T
         w_OI_O = self.orbit.w_OI_O()
         # the controller gets the filtered rate; the kinematics (attitude
         # propagation, relative filters) keep the raw gyro sample, which has no lag
         w_CI_C = self.rate.w if self.rate.started else self.att.w_CI_C
         w_CO_C = w_CI_C - R_C_O @ w_OI_O
-        P_att = self.att.kf.P
+        d_att = np.diag(self.att.kf.P)
         P_q, P_qd = self._joint_variances(dt)
         out = {"q_O_C_est": q_O_C, "w_CO_C_est": w_CO_C,
-               "P_att_C": np.diag(P_att)[0:3],
-               "P_w_CO_C": np.diag(P_att)[3:6] + (self.rate.variance() if self.rate.enabled
+               "P_att_C": d_att[0:3],
+               "P_w_CO_C": d_att[3:6] + (self.rate.variance() if self.rate.enabled
                                                    else p.gyro_arw_psd / max(dt, 1e-6)),
                "q_est": self.q_est, "qd_est": self.qd_est,
                "P_q": P_q, "P_qd": P_qd,
@@ -579,7 +592,7 @@ class Navigation:
                        P_att_G=np.full(3, np.pi ** 2), P_w_GO_G=np.full(3, (10 * DEG) ** 2))
             return out
         self._target_outputs(out, q_O_C, w_OI_O, P_orb, r_T_nom)
-        self._grasp_outputs(out, q_O_C, w_CO_C)
+        self._grasp_outputs(out, q_O_C, R_O_C, w_CO_C)
         return out
 
     def _joint_variances(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -597,7 +610,7 @@ class Navigation:
                "cs_r_F_S_pred": np.zeros(3), "cs_q_S_F_pred": quat.IDENTITY.copy(),
                "as_r_F_S_pred": np.zeros(3), "as_q_S_F_pred": quat.IDENTITY.copy()}
         if self.tc.initialised:
-            q_C_H = quat.mul(quat.conj(q_O_C), q_O_H)
+            q_C_H = self._q_C_H(q_O_C)
             out["cs_r_F_S_pred"], out["cs_q_S_F_pred"] = self.tc.predicted_measurement(self.tc.x, q_C_H)
         if self.ge.initialised:
             out["as_r_F_S_pred"], out["as_q_S_F_pred"] = self.ge.predicted_camera(self.ge.x)
@@ -625,9 +638,8 @@ class Navigation:
                    w_TO_T_est=x.w_TI_T - R_T_O @ w_OI_O, P_r_T_O=P_r_T, P_v_T_O=P_v_T,
                    P_att_T=P_att_T, P_w_TO_T=d["P_w_TI_T"])
 
-    def _grasp_outputs(self, out, q_O_C, w_CO_C) -> None:
+    def _grasp_outputs(self, out, q_O_C, R_O_C, w_CO_C) -> None:
         g = self.ge.x
-        R_O_C = quat.dcm(q_O_C)
         if g is None:  # G/E not running yet: G from the target estimate and geometry
             q_O_T = out["q_O_T_est"]
             R_O_T = quat.dcm(q_O_T)
