@@ -40,19 +40,32 @@ class TickClock:
     def advance(self, t_end_s: float) -> Iterator[tuple[float, bool]]:
         if t_end_s < self.t_s - TIME_EPS_S:
             raise ValueError(f"time went backwards: {t_end_s!r} s < {self.t_s!r} s")
+        # tick_time, min and max written out on locals (the same operations, so
+        # the same spans): this runs at every tick of several units, where the
+        # calls cost more than the arithmetic. The clock's state is stored at
+        # the same points as before, so a consumer may stop early or read it.
+        t0, period = self.t0_s, self.period_s
+        t_last = t_end_s - TIME_EPS_S
+        k, t = self.k_next, self.t_s
         while True:
-            t_tick = self.tick_time(self.k_next)
-            if t_tick < t_end_s - TIME_EPS_S:
-                if t_tick > self.t_s + TIME_EPS_S:
-                    yield t_tick - self.t_s, False  # plain span up to the tick
-                    self.t_s = t_tick
-                self.k_next += 1
-                t_following = min(self.tick_time(self.k_next), t_end_s)
-                span = max(0.0, t_following - self.t_s)
-                self.t_s = max(self.t_s, t_following)
+            t_tick = t0 + k * period
+            if t_tick < t_last:
+                if t_tick > t + TIME_EPS_S:
+                    yield t_tick - t, False  # plain span up to the tick
+                    self.t_s = t = t_tick
+                self.k_next = k = k + 1
+                t_following = t0 + k * period
+                if t_end_s < t_following:
+                    t_following = t_end_s
+                span = t_following - t
+                if not span > 0.0:
+                    span = 0.0
+                if t_following > t:
+                    t = t_following
+                self.t_s = t
                 yield span, True
             else:
-                if t_end_s > self.t_s:
-                    yield t_end_s - self.t_s, False
-                self.t_s = max(self.t_s, t_end_s)
+                if t_end_s > t:
+                    yield t_end_s - t, False
+                    self.t_s = t = t_end_s
                 return
