@@ -361,9 +361,8 @@ def build_parser():
     c = sub.add_parser("check", help="check an FMU against the FMI standard and a slot contract")
     c.add_argument("fmu")
     c.add_argument("--slot", default=None, help="slot whose contract the FMU must fit")
-    c.add_argument("--map", "--mapping", dest="mapping", default=None, metavar="MAPPING.toml",
-                   help="name mapping file for the slot's variables (as `run --map INST=FILE`; "
-                        "--mapping is the older spelling)")
+    c.add_argument("--map", dest="mapping", default=None, metavar="MAPPING.toml",
+                   help="name mapping file for the slot's variables (as `run --map INST=FILE`)")
     c.add_argument("--scenario", default=None, metavar="SC",
                    help="also wire the FMU into scenario SC in place of the slot's instance and "
                         "run its first seconds: PASS means `run SC --replace` starts")

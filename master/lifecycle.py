@@ -169,11 +169,11 @@ class OutputFolder:
             pass
         names = list(PRODUCTS) + [str(f) for f in old.get("files", []) if "/" not in str(f)]
         for name in names:
-            target = p / name
-            if target.is_dir() and not target.is_symlink():
-                shutil.rmtree(target)
-            elif target.exists() or target.is_symlink():
-                target.unlink()
+            product = p / name
+            if product.is_dir() and not product.is_symlink():
+                shutil.rmtree(product)
+            elif product.exists() or product.is_symlink():
+                product.unlink()
         for tmp in p.glob("*.tmp"):
             tmp.unlink()
 

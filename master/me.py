@@ -269,17 +269,17 @@ class MEInstance(Instance):
         t, x, k = t_s, self.x.copy(), 0
         events_here, t_last_event = 0, None
         while k < n:
-            target = grid[k]
+            t_next = grid[k]
             te = self.next_event_s
-            time_event = te is not None and te <= target
+            time_event = te is not None and te <= t_next
             if time_event:
-                target = max(te, t)
-            x1, z1 = self._rk4_to(t, x, target - t)
+                t_next = max(te, t)
+            x1, z1 = self._rk4_to(t, x, t_next - t)
             domain = self._z_prev > 0
             state_event = bool(self.nz) and bool(np.any((z1 > 0) != domain))
             if state_event:
                 # bisection on the step length: [a, b] keeps "no change at a, change at b"
-                a, b, xb = 0.0, target - t, x1
+                a, b, xb = 0.0, t_next - t, x1
                 while True:
                     m = 0.5 * (a + b)
                     if not (a < m < b) or t + m in (t + a, t + b):
@@ -289,18 +289,18 @@ class MEInstance(Instance):
                         b, xb = m, xm
                     else:
                         a = m
-                target, x1 = t + b, xb
-                time_event = te is not None and te <= target
+                t_next, x1 = t + b, xb
+                time_event = te is not None and te <= t_next
                 self._rk4_to(t, x, b)  # leave the FMU at the located point
                 self.n_state_events += 1
-            step_event = self._completed_step(target)
+            step_event = self._completed_step(t_next)
             if state_event or time_event or step_event:
-                events_here, t_last_event = self._event_at(target, time_event,
+                events_here, t_last_event = self._event_at(t_next, time_event,
                                                            events_here, t_last_event)
                 x = self.x.copy()
             else:
                 x, self._z_prev = x1, z1
-            t = target
+            t = t_next
             if t == grid[k]:
                 k += 1
 

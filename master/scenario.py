@@ -473,18 +473,18 @@ def apply_overrides(sc: Scenario, sets=(), replaces=(), stop_time=None, maps=(),
     for item in replaces:
         if "=" not in item:
             raise ScenarioError(f"--replace {item!r}: expected instance=path/to.fmu or instance=unit")
-        inst, target = (s.strip() for s in item.split("=", 1))
+        inst, replacement = (s.strip() for s in item.split("=", 1))
         if inst not in sc.instances:
             raise ScenarioError(f"--replace {item!r}: no instance '{inst}' in the scenario",
                                 file=sc.path, instance=inst)
         spec = sc.instances[inst]
         spec.replaced_unit = spec.replaced_unit or spec.unit
-        if target.endswith(".fmu"):
-            p = Path(target).expanduser()
+        if replacement.endswith(".fmu"):
+            p = Path(replacement).expanduser()
             spec.fmu, spec.unit = str(p if p.is_absolute() else Path.cwd() / p), None
             spec.isolate = True
         else:
-            spec.fmu, spec.unit = None, target
+            spec.fmu, spec.unit = None, replacement
         spec.fmi_version = None
         # `tuning` values were meant for the unit the scenario named (a controller's
         # gains): the replacement keeps its own. `parameters` describe the system
@@ -502,8 +502,8 @@ def apply_overrides(sc: Scenario, sets=(), replaces=(), stop_time=None, maps=(),
     for item in sets:
         if "=" not in item or "." not in item.split("=", 1)[0]:
             raise ScenarioError(f"--set {item!r}: expected instance.variable=value")
-        target, value = item.split("=", 1)
-        inst, var = target.split(".", 1)
+        name, value = item.split("=", 1)
+        inst, var = name.split(".", 1)
         if inst not in sc.instances:
             raise ScenarioError(f"--set {item!r}: no instance '{inst}' in the scenario",
                                 file=sc.path, instance=inst)

@@ -368,14 +368,14 @@ def _read_binding(arch: _Archive, binding, where: str, instance) -> dict:
     # mapped parameters are renamed (and transformed); the others apply by name
     out = dict(params)
     for entry in pm.findall("ssm:MappingEntry", NS_IN):
-        source, target = entry.get("source"), entry.get("target")
+        source, renamed = entry.get("source"), entry.get("target")
         if source not in params:
             raise arch.err(f"{mwhere}: MappingEntry source {source!r} is not in the parameter set",
                            instance=instance)
         tag, value, unit = params[source]
         t = _transformation(arch, entry, f"{mwhere}: MappingEntry {source!r}", instance)
         out.pop(source, None)
-        out[target] = ("Real" if t and t["kind"] == "linear" else tag, _apply_to_value(t, value),
+        out[renamed] = ("Real" if t and t["kind"] == "linear" else tag, _apply_to_value(t, value),
                        unit)
     return out
 
@@ -474,9 +474,9 @@ def ssp_data(path, stop_time=None):
             raise arch.err(f"component type {ctype!r} is not supported by this master (FMUs only)",
                            instance=name)
         member = arch.member(comp.get("source"), "component source", name)
-        target = tmp / f"{k}_{Path(member).name}"
-        target.write_bytes(arch.zf.read(member))
-        spec = {"fmu": str(target)}
+        extracted = tmp / f"{k}_{Path(member).name}"
+        extracted.write_bytes(arch.zf.read(member))
+        spec = {"fmu": str(extracted)}
         impl = comp.get("implementation", "any")
         if impl == "ModelExchange":
             spec["interface"] = "me"
@@ -485,7 +485,7 @@ def ssp_data(path, stop_time=None):
         elif impl == "ScheduledExecution":
             raise arch.err("implementation=\"ScheduledExecution\" is not supported by this master",
                            instance=name)
-        fmu = fmus[name] = FmuFile(target)
+        fmu = fmus[name] = FmuFile(extracted)
         hint = None
         for h in comp.findall(f"ssd:Annotations/ssc:Annotation[@type='{OSP_TYPE}']/osp:StepSizeHint",
                               NS_IN):

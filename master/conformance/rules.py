@@ -129,7 +129,7 @@ RULES: dict[str, Rule] = _rules(
      "nothing to fix; the message tells which checks were skipped"),
     # --- dynamic (the FMU runs, in a child process) ------------------------------
     ("DYN-LOAD", ERROR, "the binary loads and exports the FMI functions",
-     "link the binary against nothing the target machine lacks; export the FMI symbols"),
+     "link the binary against nothing the machine that runs it lacks; export the FMI symbols"),
     ("DYN-INSTANTIATE", ERROR, "instantiate returns an instance",
      "check the FMU's log; the GUID/instantiationToken must match modelDescription.xml"),
     ("DYN-TWO-INSTANCES", ERROR, "two instances live at once and step independently and identically",

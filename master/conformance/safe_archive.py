@@ -295,8 +295,8 @@ def _inspect_directory(info: ArchiveInfo, root: Path) -> ArchiveInfo:
         rel = p.relative_to(root).as_posix()
         names.append(rel + ("/" if p.is_dir() and not p.is_symlink() else ""))
         if p.is_symlink():
-            target = p.resolve()
-            if not target.is_relative_to(root.resolve()):
+            dest = p.resolve()
+            if not dest.is_relative_to(root.resolve()):
                 info.findings.append(finding("ARCH-SYMLINK", f"{rel} links outside the FMU directory",
                                              where=rel))
     info.members = sorted(names)
@@ -360,23 +360,23 @@ def _extract_member(zf: zipfile.ZipFile, member: zipfile.ZipInfo, root: Path) ->
     parts = [p for p in PurePosixPath(member.orig_filename).parts if p not in ("", ".")]
     if not parts:
         return
-    target = root.joinpath(*parts)
-    if not target.resolve().is_relative_to(root):   # belt and braces after _member_path_problem
+    dest = root.joinpath(*parts)
+    if not dest.resolve().is_relative_to(root):   # belt and braces after _member_path_problem
         raise _Refused(finding("ARCH-PATH", f"member {member.orig_filename!r} would be written "
                                             "outside the extraction directory", where=member.orig_filename))
     if member.is_dir():
-        target.mkdir(parents=True, exist_ok=True)
+        dest.mkdir(parents=True, exist_ok=True)
         return
-    target.parent.mkdir(parents=True, exist_ok=True)
+    dest.parent.mkdir(parents=True, exist_ok=True)
     executable = _unix_mode(member) & 0o111
     written = 0
-    with zf.open(member) as src, open(target, "xb") as dst:
+    with zf.open(member) as src, open(dest, "xb") as dst:
         while chunk := src.read(_CHUNK):
             written += len(chunk)
             if written > member.file_size:
                 raise _TooBig(member.orig_filename)
             dst.write(chunk)
-    os.chmod(target, 0o700 if executable else 0o600)
+    os.chmod(dest, 0o700 if executable else 0o600)
 
 
 def open_fmu(path, limits: Limits = DEFAULT_LIMITS, tmp_parent=None) -> ExtractedFMU:

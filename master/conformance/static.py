@@ -503,10 +503,10 @@ def check_derivative_refs(model: ModelInfo) -> list[Finding]:
         except ValueError:
             continue
         if model.is_fmi3:
-            target = by_vr.get(ref)
+            referenced = by_vr.get(ref)
         else:
-            target = model.variables[ref - 1] if 1 <= ref <= len(model.variables) else None
-        if target is None or not target.is_float:
+            referenced = model.variables[ref - 1] if 1 <= ref <= len(model.variables) else None
+        if referenced is None or not referenced.is_float:
             out.append(finding("MD-DERIVATIVE-REF", f"{v.where}: derivative={ref} names no Real variable",
                                where=v.name))
     return out

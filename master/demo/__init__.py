@@ -85,7 +85,7 @@ def build(model="decay", fmi="2.0", unit=None, interfaces=("cs",), out_dir=None,
     name = name or f"demo_{model}_{tag}" + ("" if interfaces == ("cs",) else "_" + "_".join(interfaces))
     out_dir = Path(out_dir or DEFAULT_OUT)
     out_dir.mkdir(parents=True, exist_ok=True)
-    target = out_dir / f"{name}.fmu"
+    fmu_path = out_dir / f"{name}.fmu"
     ident = name
     guid, text = model_description(model, unit, "2.0" if tag == "fmi2" else "3.0", interfaces, ident,
                                  variable_step)
@@ -93,15 +93,15 @@ def build(model="decay", fmi="2.0", unit=None, interfaces=("cs",), out_dir=None,
     shipped = [HERE / f for f in MODEL_FILES] + cfmu.glue_sources(tag[-1]) + list(cfmu.GLUE_HEADERS)
     stamp = cfmu.digest(text, *shipped)
     stamp_file = out_dir / ".stamps" / f"{name}.sha1"
-    if not force and cfmu.up_to_date(stamp_file, stamp, [target]):
-        return target
-    cfmu.build_fmu(target, text, identifier=ident, fmi_version=tag[-1], sources=sources,
+    if not force and cfmu.up_to_date(stamp_file, stamp, [fmu_path]):
+        return fmu_path
+    cfmu.build_fmu(fmu_path, text, identifier=ident, fmi_version=tag[-1], sources=sources,
                    include_dirs=[HERE, cfmu.GLUE_DIR],
                    defines=[f'DEMO_GUID="{guid}"', f"DEMO_GAIN={1 if model == 'gain' else 0}"],
                    cflags=("-shared", "-fPIC", "-O2", "-std=c11", "-Wall", "-Wextra"),
                    files={f"sources/{f.name}": f for f in shipped})
     cfmu.write_stamp(stamp_file, stamp)
-    return target
+    return fmu_path
 
 
 class _DemoCatalog:

@@ -30,3 +30,12 @@ def test_strict_turns_warnings_into_failure(make_fmu):
     sloppy = make_fmu("SLOPPY_CALLS")
     assert run_check(sloppy).returncode == 0
     assert run_check(sloppy, "--strict").returncode == 1
+
+
+def test_the_mapping_option_has_one_spelling_in_run_and_check():
+    """Issue 21 point 6: `--map` in both commands; the old `check --mapping` is gone."""
+    from proxops.master.cli import build_parser
+    options = {name: {o for a in sub._actions for o in a.option_strings}
+               for name, sub in build_parser()._subparsers._group_actions[0].choices.items()
+               if name in ("run", "check")}
+    assert all("--map" in opts and "--mapping" not in opts for opts in options.values()), options
