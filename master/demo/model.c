@@ -48,10 +48,6 @@ int model_initialize(cfmu_t *g, double t0) { return model_init_outputs(g, t0); }
 /* exact solution over h with u held: the co-simulation step */
 int model_step(cfmu_t *g, double t, double h) {
     model_t *m = &g->m;
-    if (h <= 0) {
-        cfmu_logf(g, CFMU_ERROR, "communication step size must be positive");
-        return CFMU_ERROR;
-    }
     if (m->r[VR_FAIL_AT] >= 0 && t >= m->r[VR_FAIL_AT]) {
         cfmu_logf(g, CFMU_ERROR, "fail_at reached: failing on purpose");
         return CFMU_ERROR;

@@ -1,8 +1,14 @@
 """Small C FMUs for the standard's corners, compiled at test time by the project's
 C FMU pipeline (proxops.contract.cfmu).
 
-Each FMU is one C source in ``c/`` (plus ``c/stubs.c``, weak fallbacks for the
-functions a model does not need) and a modelDescription written here.
+Two kinds, and a modelDescription written here for each:
+
+* a *model* on the project's shared FMI glue (contract/cfmu/c, the Reference-FMUs
+  pattern): a folder ``c/<name>/`` with ``config.h`` + ``model.c``, as the plant's;
+* a corner of the standard the glue does not offer (model exchange with event
+  indicators, clocks, arrays with String/Binary, a structural parameter): one C
+  source ``c/<name>.c`` writing the FMI functions by hand, plus ``c/stubs.c``
+  (weak fallbacks for the functions it does not need). Their point is that corner.
 """
 from __future__ import annotations
 
@@ -24,17 +30,27 @@ def guid(name: str) -> str:
 
 def build(out_dir: Path, name: str, source: str, model_description: str, fmi3: bool,
           identifier: str | None = None, defines: tuple[str, ...] = ()) -> Path:
-    """Compile ``c/<source>`` (+ stubs) and pack ``<out_dir>/<name>.fmu``.
+    """Compile ``c/<source>`` (a model folder on the glue, or a hand-written source
+    + stubs) and pack ``<out_dir>/<name>.fmu``.
 
     ``model_description`` may contain ``{guid}`` and ``{id}``, filled here; the
     same GUID is compiled into the binary as MODEL_GUID."""
     identifier = identifier or name
     token = guid(name)
     md = model_description.replace("{guid}", token).replace("{id}", identifier)
-    return cfmu.build_fmu(out_dir / f"{name}.fmu", md, identifier=identifier, fmi_version=3 if fmi3 else 2,
-                          sources=[C_DIR / source, C_DIR / "stubs.c"], cflags=CFLAGS,
+    version = 3 if fmi3 else 2
+    model = C_DIR / source
+    if model.is_dir():   # config.h + model.c on the shared glue
+        sources = [model / "model.c", *cfmu.glue_sources(version)]
+        shipped = [model / "config.h", *sources, *cfmu.GLUE_HEADERS]
+        return cfmu.build_fmu(out_dir / f"{name}.fmu", md, identifier=identifier, fmi_version=version,
+                              sources=sources, include_dirs=[model, cfmu.GLUE_DIR],
+                              defines=[f'MODEL_GUID="{token}"', *defines],
+                              files={f"sources/{f.name}": f for f in shipped})
+    return cfmu.build_fmu(out_dir / f"{name}.fmu", md, identifier=identifier, fmi_version=version,
+                          sources=[model, C_DIR / "stubs.c"], cflags=CFLAGS,
                           defines=[f'MODEL_GUID="{token}"', *(["FMI3"] if fmi3 else []), *defines],
-                          files={f"sources/{source}": C_DIR / source})
+                          files={f"sources/{source}": model})
 
 
 BALL_2 = """<?xml version="1.0" encoding="UTF-8"?>
@@ -185,7 +201,7 @@ STAIR_2 = """<?xml version="1.0" encoding="UTF-8"?>
 
 
 def stair(out_dir: Path) -> Path:
-    return build(out_dir, "Stair2", "stair2.c", STAIR_2, fmi3=False)
+    return build(out_dir, "Stair2", "stair2", STAIR_2, fmi3=False)
 
 
 CLOCKS_3 = """<?xml version="1.0" encoding="UTF-8"?>
@@ -267,4 +283,4 @@ PROBE_2 = """<?xml version="1.0" encoding="UTF-8"?>
 
 
 def probe(out_dir: Path) -> Path:
-    return build(out_dir, "Probe2", "probe2.c", PROBE_2, fmi3=False)
+    return build(out_dir, "Probe2", "probe2", PROBE_2, fmi3=False)

@@ -176,7 +176,7 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Int
 }
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
     CHECK_C(c);
-    if (s == fmi2Terminated) { *value = fmi2False; return fmi2OK; }
+    if (s == fmi2Terminated) { *value = F->g.terminating ? fmi2True : fmi2False; return fmi2OK; }
     return fmi2Discard;
 }
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {

@@ -318,7 +318,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Float64 h, fmi3B
     CHECK_I;
     fmi3Status s = (fmi3Status)cfmu_do_step(&F->g, t, h);
     if (eventHandlingNeeded) *eventHandlingNeeded = fmi3False;
-    if (terminateSimulation) *terminateSimulation = fmi3False;
+    if (terminateSimulation) *terminateSimulation = F->g.terminating ? fmi3True : fmi3False;
     if (earlyReturn) *earlyReturn = fmi3False;
     if (lastSuccessfulTime) *lastSuccessfulTime = model_time(&F->g);
     return s;

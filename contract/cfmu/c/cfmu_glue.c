@@ -22,6 +22,7 @@ int cfmu_init(cfmu_t *g, const char *name, int logging, cfmu_log_fn log, void *c
     g->mode = MODE_INSTANTIATED;
     g->failed = 0;
     g->outputs_dirty = 1;
+    g->terminating = 0;
     g->t_start = 0.0;
     g->log = log;
     g->log_ctx = ctx;
@@ -66,8 +67,13 @@ int cfmu_exit_init(cfmu_t *g) {
 }
 
 int cfmu_do_step(cfmu_t *g, double t, double h) {
-    if (g->mode != MODE_STEP || g->failed) {
-        cfmu_logf(g, CFMU_ERROR, "DoStep called %s", g->failed ? "after an error" : "outside step mode");
+    if (g->mode != MODE_STEP || g->failed || g->terminating) {
+        cfmu_logf(g, CFMU_ERROR, "DoStep called %s", g->failed ? "after an error"
+                  : g->terminating ? "after the model ended the simulation" : "outside step mode");
+        return CFMU_ERROR;
+    }
+    if (!(h > 0.0)) {   /* FMI: the communication step size is > 0 */
+        cfmu_logf(g, CFMU_ERROR, "communication step size must be > 0 (got %g s)", h);
         return CFMU_ERROR;
     }
     return model_step(g, t, h);

@@ -38,6 +38,9 @@ typedef struct {
     int mode;
     int failed;           /* the model is unusable after an error: only get/reset/free now */
     int outputs_dirty;    /* initialisation-mode outputs need recomputing */
+    int terminating;      /* the model asked to end the simulation: model_step set it,
+                           * completed its step only to model_time() and returned
+                           * CFMU_DISCARD (FMI 2.0 fmi2Terminated, FMI 3.0 terminateSimulation) */
     double t_start;
     cfmu_log_fn log;
     void *log_ctx;
@@ -71,7 +74,8 @@ int model_defaults(cfmu_t *g);
 int model_initialize(cfmu_t *g, double t0);
 /* outputs asked for during initialisation (parameters stay settable) */
 int model_init_outputs(cfmu_t *g, double t0);
-/* advance from t by h; set g->failed when the model cannot go on */
+/* advance from t by h (h > 0: the glue refuses other steps); set g->failed when the model cannot go on, or g->terminating
+ * (returning CFMU_DISCARD) when it ends the simulation before t + h */
 int model_step(cfmu_t *g, double t, double h);
 /* the model's time (FMI 3.0 lastSuccessfulTime, FMI 2.0 fmi2LastSuccessfulTime) */
 double model_time(const cfmu_t *g);
