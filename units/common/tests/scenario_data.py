@@ -109,7 +109,8 @@ def joint_inertias(name: str, stacked: bool) -> np.ndarray:
 def decoupled_parameters(name: str) -> dict:
     """The decoupled law's parameters for a scenario: the system's values the
     scenario gives the control instance (what ``--replace`` gives it), the
-    combined law's phase-A gains, and the constant joint inertias of
+    combined law's phase-A gains and phase-B bus gains, its phase-B joint gains
+    (the tuning procedure's), and the constant joint inertias of
     :func:`joint_inertias`.
 
     SC1 exception (found on the SC1 scenario with the C plant): the stack's
@@ -124,7 +125,12 @@ def decoupled_parameters(name: str) -> dict:
     system_values = _composed(name)["instance"]["control"]["parameters"]
     out = {k: v for k, v in system_values.items() if k in names}
     out.update({g: ctl[f"{g}_A"] for g in ("kp_pos", "kd_pos", "kp_att", "kd_att")})
-    out.update({g: ctl[g] for g in ("kp_joint_A", "kd_joint_A")})
+    out.update({g: ctl[g] for g in ("kp_joint_A", "kd_joint_A", "kp_att_B", "kd_att_B")})
+    # phase-B joint gains by the tuning procedure (docs/campaigns.md): Table 9 where
+    # the law keeps it stable (SC1, on its 10 x inertia model), else the first stable
+    # pair of its list (SC2: (0.3, 0.6))
+    out.update({g: ctl[g] for g in ("kp_joint_B", "kd_joint_B")} if name == "sc1" else
+               {"kp_joint_B": [0.3] * 7, "kd_joint_B": [0.6] * 7})
     free = joint_inertias(name, stacked=False)
     out["joint_inertia"] = free.round(4).tolist()
     out["joint_inertia_B"] = ((10.0 * free).round(4) if name == "sc1"

@@ -47,7 +47,8 @@ def test_validates_and_fits_the_control_slot(fmu):
 @pytest.mark.parametrize("name", ["sc1", "sc2"])
 def test_the_scenario_gives_it_its_tuning_when_it_replaces_the_control_law(name):
     """`--replace control=control_decoupled` gives the law the scenario's
-    replacement_tuning.control_decoupled: the combined law's phase-A gains exactly,
+    replacement_tuning.control_decoupled: the combined law's phase-A gains and
+    phase-B bus gains exactly, the phase-B joint gains of the tuning procedure,
     and joint inertias that are the nominal model's base-eliminated diagonal at
     the start pose to the 4 significant digits written (computed here
     independently, decoupled_parameters); the combined law's own tuning never."""
@@ -64,8 +65,9 @@ def test_the_scenario_gives_it_its_tuning_when_it_replaces_the_control_law(name)
     names = {row[0] for row in law.PARAMETERS}
     expected = decoupled_parameters(name)
     assert set(sc.instances["control"].tuning) <= names
-    assert not {"kp_pos_A", "kp_joint_B", "thr_torque_on_Nm"} & set(given)
-    for key in ("kp_pos", "kd_pos", "kp_att", "kd_att", "kp_joint_A", "kd_joint_A"):
+    assert not {"kp_pos_A", "kd_att_A", "thr_torque_on_Nm", "rw_dump_on_Nms"} & set(given)
+    for key in ("kp_pos", "kd_pos", "kp_att", "kd_att", "kp_joint_A", "kd_joint_A", "kp_att_B",
+                "kd_att_B", "kp_joint_B", "kd_joint_B"):
         assert given[key] == expected[key], key
     for key in ("joint_inertia", "joint_inertia_B"):
         assert np.allclose(given[key], expected[key], rtol=5e-4, atol=0), (key, given[key])
