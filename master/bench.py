@@ -248,6 +248,10 @@ def bench_scenario(ref, repeat=3, stop_time=None, sets=(), replaces=(), isolated
             if result.error is not None:
                 raise result.error
             runs.append(summary)
+        identical = None
+        if repeat >= 2:  # the same scenario and seed twice: the same log, message for message
+            from .diff import diff_runs
+            identical = diff_runs(Path(tmp) / "r0", Path(tmp) / "r1").same
     tm = [r["timing"] for r in runs]
     med = statistics.median
     names = list(tm[0]["fmu_time_s"])
@@ -260,6 +264,7 @@ def bench_scenario(ref, repeat=3, stop_time=None, sets=(), replaces=(), isolated
             "fmu_time_s": {n: med(t["fmu_time_s"][n] for t in tm) for n in names},
             "master_and_recording_s": med(t["master_and_recording_s"] for t in tm),
             "master_share_of_stepping": med(t["master_and_recording_s"] / t["stepping_s"] for t in tm),
+            "repeat_identical": identical,
             "overrides": {"sets": list(sets), "replaces": list(replaces), "stop_time": stop_time,
                           "isolated": list(isolated)}}
 
@@ -350,7 +355,48 @@ def _bench_settings(spec, path) -> dict:
                             "--replace items (\"inst=unit\")", file=path)
     return {"variants": variants, "repeat": int(spec.get("repeat", 3)),
             "quick_stop_time": spec.get("quick_stop_time"), "scaling": bool(spec.get("scaling")),
-            "campaign": bool(spec.get("campaign"))}
+            "campaign": bool(spec.get("campaign")),
+            "targets": _targets_settings(spec.get("targets", {}), variants, path)}
+
+
+_TARGET_KEYS = {"real_time_factor", "master_share", "campaign"}
+_CAMPAIGN_TARGET_KEYS = {"runs", "workers", "minutes", "measured_runs"}
+
+
+def _targets_settings(targets, variants, path) -> dict:
+    """``[analysis.bench.targets]``: what `bench all` holds the measurements against
+    (docs/master.md, Performance)."""
+    from .errors import ScenarioError
+
+    def bad(msg):
+        return ScenarioError(f"[analysis.bench.targets] {msg}", file=path)
+
+    def number(value, what):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+            raise bad(f"{what} must be a number > 0, got {value!r}")
+        return float(value)
+
+    if not isinstance(targets, dict):
+        raise bad("must be a table")
+    unknown = sorted(set(targets) - _TARGET_KEYS)
+    if unknown:
+        raise bad(f"unknown key {unknown[0]!r} (known: {', '.join(sorted(_TARGET_KEYS))})")
+    out = {}
+    rtf = targets.get("real_time_factor", {})
+    if not isinstance(rtf, dict) or any(v not in variants for v in rtf):
+        raise bad("real_time_factor must map a declared variant "
+                  f"({', '.join(variants) or 'none declared'}) to its least real-time factor")
+    out["real_time_factor"] = {v: number(x, f"real_time_factor.{v}") for v, x in rtf.items()}
+    if "master_share" in targets:
+        out["master_share"] = number(targets["master_share"], "master_share")
+    if "campaign" in targets:
+        c = targets["campaign"]
+        if not isinstance(c, dict) or set(c) - _CAMPAIGN_TARGET_KEYS or "minutes" not in c:
+            raise bad("campaign must be { runs = N, workers = K, minutes = M[, measured_runs = n] }")
+        runs, workers = int(c.get("runs", 100)), int(c.get("workers", 2))
+        out["campaign"] = {"runs": runs, "workers": workers, "minutes": number(c["minutes"], "campaign.minutes"),
+                           "measured_runs": int(c.get("measured_runs", 2 * workers))}
+    return out
 
 
 def _pick(declared: dict, flag: str) -> str:
@@ -415,6 +461,111 @@ def _print_campaign(res: dict) -> None:
                   f"{rows['scaling_efficiency_2_workers']:.2f}")
 
 
+def campaign_estimate(path, runs: int, workers: int, measured_runs: int, stop_time=None) -> dict:
+    """How long a ``runs``-run Monte Carlo of the scenario takes with ``workers``
+    local workers: ``measured_runs`` of its runs (its dispersions, campaign seed 1)
+    timed, and scaled linearly to ``runs`` (and, for runs cut at ``stop_time``, to
+    the scenario's stop time)."""
+    from . import campaign
+    from . import scenario as scenario_mod
+    from .ticks import to_seconds
+
+    sc = scenario_mod.load(path)
+    full_s = to_seconds(sc.stop_ticks - sc.start_ticks)
+    with tempfile.TemporaryDirectory() as tmp:
+        specs = campaign.monte_carlo_runs(sc, measured_runs, 1, Path(tmp))
+        t0 = time.perf_counter()
+        results = campaign.run_all(path, specs, workers=workers, stop_time=stop_time, progress=False)
+        wall = time.perf_counter() - t0
+    scale = full_s / stop_time if stop_time else 1.0
+    return {"runs": runs, "workers": workers, "measured_runs": measured_runs,
+            "stop_time_s": stop_time, "wall_time_s": wall,
+            "run_wall_time_s": sorted(r["wall_time_s"] for r in results.values()),
+            "failed": sum(not r["ok"] for r in results.values()),
+            "estimate_minutes": wall * runs / measured_runs * scale / 60.0,
+            "scaled_from_stop_time": stop_time is not None}
+
+
+def _top_units(r: dict, n: int = 3) -> str:
+    """The largest shares of stepping in a scenario measurement: the reason for a miss."""
+    top = sorted(r["fmu_time_s"].items(), key=lambda kv: -kv[1])[:n]
+    return "top of the profile: " + ", ".join(
+        f"{name} {100 * sec / r['stepping_s']:.0f} %" for name, sec in top)
+
+
+def targets_table(res: dict, declared: dict) -> list[dict]:
+    """Each target a scenario declares ([analysis.bench.targets]) against what
+    ``res`` (bench_all's measurements) holds: figure, measured, target, met, and
+    for a miss its measured reason. A figure that was not measured is a miss
+    saying so."""
+    rows = []
+
+    def row(figure, measured, target, met, reason=""):
+        rows.append({"figure": figure, "measured": measured, "target": target, "met": bool(met),
+                     "reason": "" if met else reason})
+
+    for ref, t in declared.items():
+        targets = t.get("targets", {})
+        for variant, least in targets.get("real_time_factor", {}).items():
+            r = res["scenarios"].get(f"{ref} {variant}")
+            if r is None:
+                row(f"{ref} {variant}: real-time factor", "not measured", f">= {least:g}", False,
+                    "no measurement of this variant")
+                continue
+            rtf = r["real_time_factor"]
+            row(f"{ref} {variant}: real-time factor", f"{rtf:.2f}", f">= {least:g}", rtf >= least,
+                f"stepping {r['stepping_s']:.1f} s for {r['sim_time_s']:.0f} s simulated; "
+                + _top_units(r))
+        first = next(iter(t["variants"]), None)
+        r = res["scenarios"].get(f"{ref} {first}") if first is not None else None
+        if "master_share" in targets:
+            most = targets["master_share"]
+            if r is None:
+                row(f"{ref}: master + recording share of stepping", "not measured",
+                    f"<= {100 * most:g} %", False, "no measurement of the scenario")
+            else:
+                share = r["master_share_of_stepping"]
+                row(f"{ref} {first}: master + recording share of stepping", f"{100 * share:.1f} %",
+                    f"<= {100 * most:g} %", share <= most,
+                    f"master + recording {r['master_and_recording_s']:.2f} s of "
+                    f"{r['stepping_s']:.1f} s stepping")
+        if "campaign" in targets:
+            c, m = targets["campaign"], res.get("campaigns", {}).get(ref)
+            figure = f"{ref}: {c['runs']}-run Monte Carlo, {c['workers']} local workers"
+            if m is None:
+                row(figure, "not measured", f"<= {c['minutes']:g} min", False, "no campaign measured")
+            else:
+                est = m["estimate_minutes"]
+                how = (f"{m['measured_runs']} runs timed ({m['wall_time_s']:.0f} s), scaled"
+                       + (f" from runs cut at {m['stop_time_s']:g} s" if m["scaled_from_stop_time"] else ""))
+                reason = f"{how}; {m['failed']} failed" + (f"; a run: {_top_units(r)}" if r else "")
+                row(figure, f"{est:.1f} min", f"<= {c['minutes']:g} min",
+                    est <= c["minutes"] and m["failed"] == 0, reason)
+        for variant in t["variants"]:
+            r = res["scenarios"].get(f"{ref} {variant}")
+            if r is not None and r.get("repeat_identical") is not None:
+                row(f"{ref} {variant}: the same run twice", "identical MCAP" if r["repeat_identical"]
+                    else "logs differ", "identical (proxops diff)", r["repeat_identical"],
+                    "two runs of the same scenario and seed wrote different logs")
+    return rows
+
+
+def format_targets(rows: list[dict], markdown: bool = False) -> str:
+    """The targets table as text for the terminal, or as a Markdown table."""
+    head = ("figure", "measured", "target", "met", "reason of a miss")
+    cells = [(r["figure"], r["measured"], r["target"], "met" if r["met"] else "MISS", r["reason"])
+             for r in rows]
+    if markdown:
+        lines = ["| " + " | ".join(head) + " |", "| " + " | ".join("---" for _ in head) + " |"]
+        lines += ["| " + " | ".join(str(c).replace("|", "\\|") for c in row) + " |" for row in cells]
+        return "\n".join(lines)
+    widths = [max(len(str(x)) for x in col) for col in zip(head, *cells)][:4]
+    lines = []
+    for row in [head, *cells]:
+        lines.append("  ".join(str(c).ljust(w) for c, w in zip(row, widths)) + "  " + str(row[4]))
+    return "\n".join(line.rstrip() for line in lines)
+
+
 def bench_all(quick: bool = False, declared: dict | None = None) -> dict:
     """Every figure of the performance issue, in one table and one JSON: the
     master's overhead, each ``[analysis.bench]`` scenario's variants, the scaling
@@ -422,8 +573,11 @@ def bench_all(quick: bool = False, declared: dict | None = None) -> dict:
     import contextlib
     import io
 
+    import datetime
+
     declared = declared_benches() if declared is None else declared
-    res = {"machine": _machine(), "quick": quick}
+    res = {"machine": _machine(), "quick": quick,
+           "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
     res["master"] = bench_master(20_000 if quick else 100_000)
     res["scenarios"] = {}
     for ref, t in declared.items():
@@ -432,6 +586,13 @@ def bench_all(quick: bool = False, declared: dict | None = None) -> dict:
         for variant, replaces in t["variants"].items():
             res["scenarios"][f"{ref} {variant}"] = bench_scenario(t["path"], repeat, stop,
                                                                   replaces=replaces)
+    res["campaigns"] = {}
+    for ref, t in declared.items():
+        c = t.get("targets", {}).get("campaign")
+        if c is not None:
+            res["campaigns"][ref] = campaign_estimate(
+                t["path"], c["runs"], c["workers"], c["measured_runs"],
+                stop_time=t["quick_stop_time"] if quick else None)
     scaling = [t["path"] for t in declared.values() if t["scaling"]]
     if scaling:
         res["scaling"] = bench_scaling(scaling[0], quick)
@@ -446,6 +607,8 @@ def bench_all(quick: bool = False, declared: dict | None = None) -> dict:
             res[f"unit_{ep.name}"] = {"printed": buf.getvalue(), "value": value}
         except (Exception, SystemExit) as exc:  # a unit benchmark that cannot run here is reported
             res[f"unit_{ep.name}"] = {"error": f"{type(exc).__name__}: {exc}"}
+    res["targets"] = targets_table(res, declared)
+    res["load_average_end"] = os.getloadavg()[0]
     return res
 
 
@@ -486,6 +649,29 @@ def _print_all(res: dict) -> None:
         r = res[name]
         print(f"\n{name}:")
         print("  " + (r.get("printed", "").strip().replace("\n", "\n  ") or r.get("error", "")))
+    if res.get("targets"):
+        print("\ntargets ([analysis.bench.targets] of the scenarios):")
+        print("  " + format_targets(res["targets"]).replace("\n", "\n  "))
+
+
+def markdown_report(res: dict) -> str:
+    """`bench all --markdown`: the targets table, the machine, the date and each
+    scenario's profile, as Markdown for docs/master.md."""
+    m = res["machine"]
+    lines = [f"Measured {res.get('date', '?')} on {m['cpu']}, {m['cores']} cores, Python "
+             f"{m['python']}; load average {m['load_average_1min']:.1f} at the start"
+             + (f", {res['load_average_end']:.1f} at the end" if "load_average_end" in res else "")
+             + (" (`--quick`: shortened runs)" if res.get("quick") else "") + ".", "",
+             format_targets(res.get("targets", []), markdown=True), "",
+             "| scenario | real-time factor | simulated / wall | stepping: the largest shares |",
+             "| --- | --- | --- | --- |"]
+    for key, r in res["scenarios"].items():
+        top = sorted(r["fmu_time_s"].items(), key=lambda kv: -kv[1])[:6]
+        shares = ", ".join(f"{n} {100 * sec / r['stepping_s']:.0f} %" for n, sec in top)
+        shares += f", master+record {100 * r['master_share_of_stepping']:.1f} %"
+        lines.append(f"| {key} | {r['real_time_factor']:.2f} | {r['sim_time_s']:.0f} s / "
+                     f"{r['wall_time_s']:.1f} s | {shares} |")
+    return "\n".join(lines) + "\n"
 
 
 def _print_scaling(sc: dict) -> None:
@@ -539,6 +725,8 @@ def main(args) -> int:
         _print_all(res)
         if args.json:
             _write_json(args.json, res)
+        if getattr(args, "markdown", None):
+            Path(args.markdown).write_text(markdown_report(res))
         return 0
     elif args.what == "campaign":
         res = bench_campaign(args.name, args.runs, stop_time=args.stop_time,

@@ -47,3 +47,58 @@ scaling = true
         assert "campaign = true" in str(exc)
     else:
         raise AssertionError("no scenario declares campaign = true: bench campaign needs a name")
+
+
+def _fake_scenario(rtf, shares, master_s, stepping_s=10.0, identical=None):
+    return {"real_time_factor": rtf, "sim_time_s": 20.0, "wall_time_s": 20.0 / rtf,
+            "stepping_s": stepping_s, "fmu_time_s": {n: f * stepping_s for n, f in shares.items()},
+            "master_and_recording_s": master_s, "master_share_of_stepping": master_s / stepping_s,
+            "repeat_identical": identical}
+
+
+def test_the_targets_table_says_met_or_the_measured_reason_of_a_miss(tmp_path):
+    """`bench all`'s targets table on a fake measurement: each target against its
+    figure, the top units of the profile as the reason of a miss."""
+    from proxops.master import bench
+    from proxops.master.errors import ScenarioError
+
+    variants = {"vision": [], "ideal": ["cam=cam_ideal"], "other": []}
+    targets = bench._targets_settings(
+        {"real_time_factor": {"vision": 10, "ideal": 25, "other": 1},
+         "master_share": 0.05, "campaign": {"runs": 100, "workers": 2, "minutes": 15}},
+        variants, tmp_path / "s.toml")
+    assert targets["campaign"] == {"runs": 100, "workers": 2, "minutes": 15.0, "measured_runs": 4}
+    declared = {"s": {"variants": variants, "targets": targets}}
+    res = {"scenarios": {
+        "s vision": _fake_scenario(12.5, {"nav": 0.5, "cam": 0.3, "plant": 0.1}, 0.4, identical=True),
+        "s ideal": _fake_scenario(4.0, {"nav": 0.6, "cam": 0.05, "plant": 0.2}, 0.1, identical=False)},
+        "campaigns": {"s": {"runs": 100, "workers": 2, "measured_runs": 4, "wall_time_s": 60.0,
+                            "failed": 0, "estimate_minutes": 25.0, "scaled_from_stop_time": False,
+                            "stop_time_s": None}}}
+    rows = {r["figure"]: r for r in bench.targets_table(res, declared)}
+    assert rows["s vision: real-time factor"]["met"] and rows["s vision: real-time factor"]["reason"] == ""
+    miss = rows["s ideal: real-time factor"]
+    assert not miss["met"] and miss["measured"] == "4.00" and miss["target"] == ">= 25"
+    # the reason is the profile, largest share first
+    assert miss["reason"].endswith("top of the profile: nav 60 %, plant 20 %, cam 5 %"), miss["reason"]
+    assert not rows["s other: real-time factor"]["met"]
+    assert rows["s other: real-time factor"]["measured"] == "not measured"
+    share = rows["s vision: master + recording share of stepping"]
+    assert share["measured"] == "4.0 %" and share["met"]
+    mc = rows["s: 100-run Monte Carlo, 2 local workers"]
+    assert mc["measured"] == "25.0 min" and not mc["met"] and "4 runs timed (60 s)" in mc["reason"]
+    assert rows["s vision: the same run twice"]["met"]
+    assert not rows["s ideal: the same run twice"]["met"]
+    # a campaign that estimates well but has a failed run is not met
+    res["campaigns"]["s"].update(estimate_minutes=10.0, failed=1)
+    rows = {r["figure"]: r for r in bench.targets_table(res, declared)}
+    assert not rows["s: 100-run Monte Carlo, 2 local workers"]["met"]
+    md = bench.format_targets(bench.targets_table(res, declared), markdown=True).splitlines()
+    assert md[0] == "| figure | measured | target | met | reason of a miss |"
+    assert len(md) == 2 + len(rows) and sum("| MISS |" in line for line in md) == 4
+    with pytest.raises(ScenarioError, match=r"real_time_factor must map a declared variant"):
+        bench._targets_settings({"real_time_factor": {"visoin": 10}}, variants, tmp_path / "s.toml")
+    with pytest.raises(ScenarioError, match=r"unknown key 'rtf'"):
+        bench._targets_settings({"rtf": 1}, variants, tmp_path / "s.toml")
+    with pytest.raises(ScenarioError, match=r"master_share must be a number > 0"):
+        bench._targets_settings({"master_share": "5 %"}, variants, tmp_path / "s.toml")
