@@ -19,6 +19,7 @@ Chaser position in O (parameter ``chaser_position_source``):
 """
 from __future__ import annotations
 
+import math
 import types
 from dataclasses import dataclass
 
@@ -26,6 +27,7 @@ import numpy as np
 
 from proxops.units.common import arm_model, quaternion as quat
 from proxops.units.common.arm_model import Q_Z_TO_X, Arm
+from proxops.units.common.checks import finite_vector
 from proxops.units.common.frames import R_H_O, R_O_H, CircularOrbit, q_O_H
 
 from .absolute import AttitudeConfig, AttitudeMEKF, OrbitalConfig, OrbitalKF
@@ -156,15 +158,16 @@ def default_parameters(**overrides) -> types.SimpleNamespace:
 
 
 def _vector(u: dict, name: str, size: int) -> np.ndarray:
-    v = np.asarray(u[name], dtype=float)
-    if v.shape != (size,) or not np.isfinite(v).all():
-        raise ValueError(f"navigation input {name} must be {size} finite values, got {v.tolist()}")
+    v = finite_vector(u[name], size)
+    if v is None:
+        raise ValueError(f"navigation input {name} must be {size} finite values, "
+                         f"got {np.asarray(u[name], dtype=float).tolist()}")
     return v
 
 
 def _unit_quaternion(u: dict, name: str) -> np.ndarray:
     q = _vector(u, name, 4)
-    n = np.linalg.norm(q)
+    n = math.sqrt(q.dot(q))  # what np.linalg.norm computes, without its wrappers
     if not 0.5 < n < 1.5:
         raise ValueError(f"navigation input {name} is not a unit quaternion (norm {n:.3g})")
     return quat.normalize(q)
