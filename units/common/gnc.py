@@ -8,6 +8,7 @@ law read the same ports the same way.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -45,12 +46,13 @@ def check_inputs(u: dict, names, quaternions, who: str) -> None:
         flat = np.concatenate(values)
     except ValueError:   # a scalar among them
         flat = np.concatenate([np.ravel(v) for v in values])
-    if not np.isfinite(flat.astype(float)).all():
+    if not np.isfinite(flat if flat.dtype == np.float64 else flat.astype(float)).all():
         for name in names:
             if not np.all(np.isfinite(np.asarray(u[name], dtype=float))):
                 raise InvalidEstimate(f"{who}: input {name!r} is not finite: {u[name]!r}")
     for name in quaternions:
-        norm = float(np.linalg.norm(u[name]))
+        q = np.asarray(u[name], dtype=float).ravel()
+        norm = math.sqrt(q.dot(q))  # what np.linalg.norm computes, without its wrappers
         if not 0.5 < norm < 1.5:  # far from unit: not an attitude (e.g. never set)
             raise InvalidEstimate(f"{who}: input {name!r} = {list(u[name])} is not a unit "
                                   f"quaternion (norm {norm:.3g})")
