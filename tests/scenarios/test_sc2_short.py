@@ -29,10 +29,14 @@ def _first_seconds(data: dict) -> None:
     data["scenario"]["stop_time"] = REAL_STOP_S
     for p in data["plots"]:
         p.pop("window", None)
+    # tracking is judged from the guidance's first reference (none before the
+    # first camera fix, which the cameras' latency delays)
+    first_ref = "norm(guidance.q_O_C_ref) > 0.5"
     data["requirements"] = [
         {"name": "EE tracks its guidance within 1 cm", "signal": "norm(plant.r_E_O - guidance.r_E_O_ref)",
-         "max": 0.01},
-        {"name": "chaser held within 1 cm", "signal": "norm(plant.r_C_O - guidance.r_C_O_ref)", "max": 0.01},
+         "from_first": first_ref, "max": 0.01},
+        {"name": "chaser held within 1 cm", "signal": "norm(plant.r_C_O - guidance.r_C_O_ref)",
+         "from_first": first_ref, "max": 0.01},
         {"name": "grasp point estimated within 2 cm", "signal": "norm(plant.r_G_O - nav.r_G_O_est)",
          "max": 0.02},
         {"name": "target attitude estimated within 2 deg", "signal": "qangle_deg(plant.q_O_T, nav.q_O_T_est)",
