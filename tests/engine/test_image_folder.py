@@ -46,7 +46,8 @@ def test_each_run_gets_its_own_folder_and_nothing_leaks_into_the_next(tmp_path, 
     before = {run: sorted(p.name for p in run.iterdir()) for run in (first, second)}
     camera_run(tmp_path / "three", images=False, name="noimg")
     assert {run: sorted(p.name for p in run.iterdir()) for run in (first, second)} == before
-    assert len(list((tmp_path / "frames").iterdir())) == 2   # the unit's stand-alone ./frames
+    # the unit's stand-alone ./frames: two images (each with its annotations)
+    assert len([f for f in (tmp_path / "frames").iterdir() if f.suffix == ".jpg"]) == 2
 
 
 def test_images_of_an_instance_without_the_side_channel_are_one_line(tmp_path, demo_fmus,

@@ -37,7 +37,7 @@ def _frames(tmp_path, preset, camera_T, **changes):
                           q_O_T=quat.from_axis_angle([0, 1, 0], 0.3))
     raw, _ = model.capture(0.4, p)
     clean, _ = clean_model.capture(0.4, p)
-    (name,) = os.listdir(tmp_path)
+    (name,) = [f for f in os.listdir(tmp_path) if not f.endswith(".annotations.json")]
     return raw, clean, (tmp_path / name).read_bytes()
 
 

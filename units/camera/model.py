@@ -14,6 +14,7 @@ a stale or guessed pose.
 """
 from __future__ import annotations
 
+import json
 import os
 import time
 from dataclasses import dataclass, field, replace
@@ -208,6 +209,8 @@ class CameraModel:
         self.last_image, self.last_measurement = image, m
         if self.cfg.save_frames and self.cfg.debug_overlay:
             self._save(image, m, t_ns)
+        elif self.cfg.save_frames:
+            self._save_annotations(m, t_ns)
         return image, m
 
     def close(self) -> None:
@@ -235,6 +238,18 @@ class CameraModel:
     def frame_path(self, t_ns: int) -> str:
         ext = "png" if self.cfg.frame_png else "jpg"
         return os.path.join(self.cfg.frame_dir, f"{self.cfg.frame_tag}_{t_ns:013d}.{ext}")
+
+    def annotations_path(self, t_ns: int) -> str:
+        return os.path.join(self.cfg.frame_dir, f"{self.cfg.frame_tag}_{t_ns:013d}.annotations.json")
+
+    def _save_annotations(self, m: vs.Measurement, t_ns: int) -> None:
+        """Next to the frame: what the pipeline found in it (vs.annotations), for
+        the log's image annotations; written as a dot-file, then renamed."""
+        path = self.annotations_path(t_ns)
+        tmp = os.path.join(os.path.dirname(path), "." + os.path.basename(path))
+        with open(tmp, "w") as f:
+            json.dump(vs.annotations(self.cfg.camera, m), f, separators=(",", ":"))
+        os.replace(tmp, path)
 
     def _save(self, image, m: vs.Measurement, t_ns: int) -> None:
         os.makedirs(self.cfg.frame_dir, exist_ok=True)

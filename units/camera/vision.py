@@ -43,6 +43,7 @@ class Measurement:
     n_markers: int = 0
     reproj_err_px: float = 0.0
     image_pts: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # used, for the overlay
+    object_pts_F: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # their model points, in F
     reason: str = ""
     # predicted 1-sigma errors: position of F and attitude (rotation vector), in S
     sigma_pos_S: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -303,7 +304,7 @@ class _Pipeline:
         noise = None if point_sigma_px is None else np.asarray(point_sigma_px)[keep]
         sig = self.solver.sigmas(obj_F[keep], rvec, tvec, rms, noise)
         return self._checked(Measurement(True, cv2.Rodrigues(rvec)[0], tvec.ravel().copy(), n_markers, rms,
-                                         img_pts[keep]), sig)
+                                         img_pts[keep], object_pts_F=obj_F[keep]), sig)
 
     def _checked(self, m: Measurement, sig) -> Measurement:
         """Attach the predicted sigmas; refuse a fix too weak to be trusted
@@ -702,7 +703,8 @@ class CirclePipeline(_Pipeline):
         n = len(jac) if jac is not None else 0
         sig = None if jac is None else pose_sigmas(
             jac, rvec, max(rms * np.sqrt(n / max(n - 6, 1)), self.solver.sigma_floor_px))
-        return self._checked(Measurement(True, cv2.Rodrigues(rvec)[0], tvec.ravel().copy(), 3, rms, img), sig)
+        return self._checked(Measurement(True, cv2.Rodrigues(rvec)[0], tvec.ravel().copy(), 3, rms, img,
+                                         object_pts_F=obj), sig)
 
     def _edge_points(self, model, chosen):
         """Undistorted edge points of each identified circle, evenly thinned."""
@@ -774,6 +776,32 @@ PIPELINES = {mk.SC2_ARUCO: ArucoPipeline, mk.SC1_RETRO: RetroPipeline, mk.SC1_CI
 
 def make_pipeline(camera, marker_set, R_T_F, r_F_T, **kw) -> _Pipeline:
     return PIPELINES[marker_set.kind](camera, marker_set, R_T_F, r_F_T, **kw)
+
+
+def annotations(camera: PinholeCamera, m: Measurement) -> dict:
+    """What the image processing found, to draw over the frame in a viewer: the
+    detected features the fix used (circles) and their model points reprojected
+    with the measured pose (crosses), plus a line of text; the JSON form of
+    foxglove.ImageAnnotations without timestamps (the image's are taken). Foxglove
+    puts the origin at the top-left corner of the top-left pixel, OpenCV at its
+    centre: +0.5 px."""
+    def pts(uv):
+        return [{"x": round(float(u) + 0.5, 2), "y": round(float(v) + 0.5, 2)} for u, v in uv]
+
+    green, orange = {"r": 0.1, "g": 1.0, "b": 0.2, "a": 1.0}, {"r": 1.0, "g": 0.55, "b": 0.0, "a": 1.0}
+    doc = {"circles": [{"position": p, "diameter": 14.0, "thickness": 2.0, "outline_color": green}
+                       for p in pts(m.image_pts)],
+           "points": [], "texts": []}
+    if m.valid and len(m.object_pts_F):
+        uv = _reproject(camera, m.object_pts_F, _rodrigues(m.R_S_F), m.r_F_S.reshape(3, 1))
+        doc["points"].append({"type": "POINTS", "points": pts(uv), "thickness": 6.0, "outline_color": orange})
+        label = f"fix: {m.n_markers} markers, reprojection {m.reproj_err_px:.2f} px"
+    else:
+        label = f"no fix: {m.reason}"
+    doc["texts"].append({"position": {"x": 12.0, "y": 36.0}, "text": label, "font_size": 24.0,
+                         "text_color": {"r": 1.0, "g": 1.0, "b": 1.0, "a": 1.0},
+                         "background_color": {"r": 0.0, "g": 0.0, "b": 0.0, "a": 0.6}})
+    return doc
 
 
 def draw_overlay(gray: np.ndarray, camera: PinholeCamera, m: Measurement, axis_len_m: float = 0.1) -> np.ndarray:

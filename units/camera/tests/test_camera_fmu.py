@@ -66,8 +66,11 @@ def test_measures_the_tumbling_target_through_fmi(unit, tmp_path):
         assert np.linalg.norm(np.array(unit.get("r_F_S", 3)) - r_true) < 0.01
         assert quat.angle_between(unit.get("q_S_F", 4), q_true) < np.deg2rad(1.0)
         t += dt
-    frames = sorted(f for f in os.listdir(tmp_path) if not f.startswith("."))
+    files = sorted(f for f in os.listdir(tmp_path) if not f.startswith("."))
+    frames = [f for f in files if f.endswith(".jpg")]
     assert frames[:2] == ["cs_0000000000000.jpg", "cs_0000200000000.jpg"] and len(frames) == 3
+    # each frame with what the pipeline found in it
+    assert [f for f in files if f not in frames] == [f[:-4] + ".annotations.json" for f in frames]
 
 
 def test_bad_quaternion_input_is_named(unit):

@@ -53,7 +53,8 @@ def test_plain_frame_written_by_a_worker_is_there_when_the_step_returns(tmp_path
     log JPEG (model.log_jpeg) of the image the pipeline measured."""
     model = CameraModel(cameras.sc2_body(save_frames=True, frame_dir=str(tmp_path), frame_tag="cs"))
     out = model.step(0.5, _poses(model), 0.7)
-    assert out["valid"] and sorted(os.listdir(tmp_path)) == ["cs_0000500000000.jpg"]
+    assert out["valid"] and sorted(os.listdir(tmp_path)) == ["cs_0000500000000.annotations.json",
+                                                             "cs_0000500000000.jpg"]
     expected = log_jpeg(model.last_image, model.cfg.optics.read_noise_dn)
     assert (tmp_path / "cs_0000500000000.jpg").read_bytes() == expected
 
@@ -119,3 +120,28 @@ def test_a_failing_frame_is_lost_not_fatal(monkeypatch):
     assert model.failures and "synthetic failure" in model.failures[0][1]
     monkeypatch.undo()
     assert model.step(0.2, p, 0.4)["valid"]
+
+
+def test_annotations_of_a_fix_put_its_reprojected_markers_on_its_detections(tmp_path):
+    """The annotations written next to a frame: the features the fix used
+    (circles) and its model points reprojected with the measured pose, in
+    Foxglove's pixel convention (origin at the top-left corner: OpenCV + 0.5)."""
+    import json
+
+    model = CameraModel(cameras.sc2_body(save_frames=True, frame_dir=str(tmp_path), frame_tag="cs"))
+    p = _poses(model)
+    model.step(0.5, p, 0.7)
+    m = model.last_measurement
+    doc = json.loads((tmp_path / "cs_0000500000000.annotations.json").read_text())
+    circles = np.array([[c["position"]["x"], c["position"]["y"]] for c in doc["circles"]])
+    assert m.valid and np.allclose(circles, m.image_pts + 0.5, atol=0.005)
+    (reproj,) = doc["points"]
+    uv = np.array([[q["x"], q["y"]] for q in reproj["points"]])
+    # an independent reprojection: the truth pose through the true lens, in OpenCV
+    r_true, q_true = model.true_feature_pose(p)
+    truth, _ = cv2.projectPoints(m.object_pts_F.reshape(-1, 1, 3), cv2.Rodrigues(quat.dcm(q_true))[0],
+                                 r_true.reshape(3, 1), model.true_camera.K, model.true_camera.dist_coeffs)
+    assert np.max(np.linalg.norm(uv - (truth.reshape(-1, 2) + 0.5), axis=1)) < 1.0  # the fix is good
+    rms = np.sqrt(np.mean(np.sum((uv - circles) ** 2, axis=1)))
+    assert rms == pytest.approx(m.reproj_err_px, abs=0.01)
+    assert doc["texts"][0]["text"].startswith(f"fix: {m.n_markers} markers")
