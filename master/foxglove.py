@@ -63,6 +63,86 @@ def compressed_image(t_ticks: int, frame_id: str, data: bytes, fmt: str):
                                       data=bytes(data), format=fmt)
 
 
+_POINTS_TYPES = ("POINTS", "LINE_LOOP", "LINE_STRIP", "LINE_LIST")
+
+
+def image_annotations(t_ticks: int, doc):
+    """foxglove.ImageAnnotations from the JSON form of that message without
+    timestamps (``{"circles": [...], "points": [...], "texts": [...]}``, field
+    names as Foxglove's; pixels from the top-left corner of the image), every
+    annotation stamped ``t_ticks`` (its image's time). A wrong field raises
+    ValueError naming it, e.g. ``circles[2].position.x: expected a number``."""
+    m = messages()
+    stamp = timestamp(t_ticks)
+
+    def num(d, key, where, default=None):
+        v = d.get(key, default)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ValueError(f"{where}.{key}: expected a number, got {v!r}")
+        return float(v)
+
+    def obj(d, key, where, required=True):
+        v = d.get(key)
+        if v is None and not required:
+            return None
+        if not isinstance(v, dict):
+            raise ValueError(f"{where}.{key}: expected an object, got {v!r}")
+        return v
+
+    def point(d, where):
+        return m.Point2(x=num(d, "x", where), y=num(d, "y", where))
+
+    def rgba(d, key, where):
+        c = obj(d, key, where, required=False)
+        if c is None:
+            return None
+        w = f"{where}.{key}"
+        return m.Color(r=num(c, "r", w), g=num(c, "g", w), b=num(c, "b", w), a=num(c, "a", w, 1.0))
+
+    def items(key):
+        v = doc.get(key, [])
+        if not isinstance(v, list):
+            raise ValueError(f"{key}: expected a list, got {type(v).__name__}")
+        for k, d in enumerate(v):
+            if not isinstance(d, dict):
+                raise ValueError(f"{key}[{k}]: expected an object, got {d!r}")
+            yield f"{key}[{k}]", d
+
+    if not isinstance(doc, dict):
+        raise ValueError(f"expected an object with circles, points, texts, got {type(doc).__name__}")
+    unknown = set(doc) - {"circles", "points", "texts"}
+    if unknown:
+        raise ValueError(f"unknown key {sorted(unknown)[0]!r} (circles, points, texts)")
+    circles = [m.CircleAnnotation(timestamp=stamp, position=point(obj(d, "position", w), f"{w}.position"),
+                                  diameter=num(d, "diameter", w), thickness=num(d, "thickness", w, 1.0),
+                                  fill_color=rgba(d, "fill_color", w),
+                                  outline_color=rgba(d, "outline_color", w))
+               for w, d in items("circles")]
+    points = []
+    for w, d in items("points"):
+        kind = d.get("type", "POINTS")
+        if kind not in _POINTS_TYPES:
+            raise ValueError(f"{w}.type: expected one of {', '.join(_POINTS_TYPES)}, got {kind!r}")
+        pts = d.get("points")
+        if not isinstance(pts, list):
+            raise ValueError(f"{w}.points: expected a list of {{x, y}}, got {pts!r}")
+        points.append(m.PointsAnnotation(
+            timestamp=stamp,
+            type=getattr(m.PointsAnnotationType, kind.title().replace("_", "")),
+            points=[point(q if isinstance(q, dict) else {}, f"{w}.points[{k}]") for k, q in enumerate(pts)],
+            outline_color=rgba(d, "outline_color", w), fill_color=rgba(d, "fill_color", w),
+            thickness=num(d, "thickness", w, 1.0)))
+    texts = []
+    for w, d in items("texts"):
+        if not isinstance(d.get("text"), str):
+            raise ValueError(f"{w}.text: expected a string, got {d.get('text')!r}")
+        texts.append(m.TextAnnotation(timestamp=stamp, position=point(obj(d, "position", w), f"{w}.position"),
+                                      text=d["text"], font_size=num(d, "font_size", w, 12.0),
+                                      text_color=rgba(d, "text_color", w),
+                                      background_color=rgba(d, "background_color", w)))
+    return m.ImageAnnotations(circles=circles, points=points, texts=texts)
+
+
 def frame_transforms(t_ticks: int, frames):
     """frames: iterable of (parent, child, translation xyz, quaternion wxyz)."""
     m = messages()

@@ -4,13 +4,15 @@ MCAP log. All are declared in the scenario; none knows what a spacecraft is.
 """
 from __future__ import annotations
 
+import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .errors import ScenarioError
+from . import foxglove as fg
+from .errors import FmuCallError, ScenarioError
 from .expressions import Expression
 from .report import narrowed_window
 from .ticks import TICKS_PER_SECOND, to_ticks
@@ -230,10 +232,17 @@ def give_image_folder(specs, system, folder: Path) -> list[str]:
     return writers
 
 
+ANNOTATIONS_SUFFIX = ".annotations.json"
+
+
 class ImageImporter:
     """Moves the images FMUs wrote into their image folder
     (``<dir>/<instance>_<t_ns>.<ext>``) into the MCAP as foxglove.CompressedImage,
-    topic ``/<instance>/image``."""
+    topic ``/<instance>/image``, and the annotations written next to them
+    (``<instance>_<t_ns>.annotations.json``: foxglove.ImageAnnotations in JSON
+    without timestamps, see foxglove.image_annotations) as that message on
+    ``/<instance>/annotations``, stamped with the image's time (the message has no
+    frame: an image panel pairs it with the image by time)."""
 
     def __init__(self, specs, recorder, frame_dir: Path, interval_s=1.0, keep_files=False):
         self.by_instance = {s["instance"]: s for s in specs}
@@ -259,14 +268,26 @@ class ImageImporter:
         latest = {inst: nodes[inst].t_prev for inst in self.by_instance if inst in nodes}
         found = []
         for p in self.dir.iterdir():
-            stem, _, t_ns = p.stem.rpartition("_")
+            note = p.name.endswith(ANNOTATIONS_SUFFIX)
+            stem, _, t_ns = (p.name[:-len(ANNOTATIONS_SUFFIX)] if note else p.stem).rpartition("_")
             if stem in self.by_instance and t_ns.isdigit() and \
                     (final or int(t_ns) < latest.get(stem, t_ticks + 1)):
-                found.append((int(t_ns), stem, p))
-        for t_ns, inst, p in sorted(found):
+                found.append((int(t_ns), stem, note, p))
+        for t_ns, inst, note, p in sorted(found):
             spec = self.by_instance[inst]
-            fmt = "jpeg" if p.suffix.lower() in (".jpg", ".jpeg") else p.suffix.lstrip(".").lower()
-            self.recorder.image(spec.get("topic", f"/{inst}/image"), t_ns, p.read_bytes(), fmt,
-                                spec.get("frame_id", inst))
+            if note:
+                self._annotations(p, t_ns, inst)
+            else:
+                fmt = "jpeg" if p.suffix.lower() in (".jpg", ".jpeg") else p.suffix.lstrip(".").lower()
+                self.recorder.image(spec.get("topic", f"/{inst}/image"), t_ns, p.read_bytes(), fmt,
+                                    spec.get("frame_id", inst))
             if not self.keep:
                 os.remove(p)
+
+    def _annotations(self, path, t_ns, inst):
+        try:
+            msg = fg.image_annotations(t_ns, json.loads(path.read_text()))
+        except ValueError as exc:  # json's errors are ValueErrors too
+            raise FmuCallError(f"its image annotations cannot be read: {exc}", file=path.name,
+                               instance=inst, time_s=t_ns / TICKS_PER_SECOND) from None
+        self.recorder.message(f"/{inst}/annotations", t_ns, msg)
