@@ -3,7 +3,7 @@
     python docs/make_foxglove_layout.py        # rewrites docs/foxglove-layout.json
 
 The layout (see docs/foxglove.md): a 3-D panel in the orbit frame O with the scene,
-the two camera images with their calibrations, a plot of the Fig. 20-style errors
+the two camera images with their calibrations and annotations, a plot of the Fig. 20-style errors
 and a state-transition panel of the mission phase. The errors are computed in
 Foxglove by a User Script (TypeScript, stored in the layout) from the recorded
 per-instance channels (the truth from /plant, the references from /guidance),
@@ -99,7 +99,7 @@ export default function script(
 """
 
 
-def _image_panel(topic, calibration):
+def _image_panel(topic, calibration, annotations):
     return {
         "cameraState": {"distance": 4, "perspective": True, "phi": 60, "target": [0, 0, 0],
                         "targetOffset": [0, 0, 0], "targetOrientation": [0, 0, 0, 1],
@@ -111,7 +111,9 @@ def _image_panel(topic, calibration):
                                   "pointTopic": "/clicked_point", "poseEstimateTopic": "/initialpose",
                                   "poseEstimateXDeviation": 0.5, "poseEstimateYDeviation": 0.5,
                                   "poseEstimateThetaDeviation": 0.26179939},
-        "imageMode": {"imageTopic": topic, "calibrationTopic": calibration},
+        # the camera's detections and its fix's reprojected markers drawn over the image
+        "imageMode": {"imageTopic": topic, "calibrationTopic": calibration,
+                      "annotations": {annotations: {"visible": True}}},
     }
 
 
@@ -143,8 +145,8 @@ def layout() -> dict:
                         "poseEstimateThetaDeviation": 0.26179939},
             "imageMode": {},
         },
-        "Image!camera_cs": _image_panel("/camera_cs/image", "/camera_cs/calibration"),
-        "Image!camera_as": _image_panel("/camera_as/image", "/camera_as/calibration"),
+        "Image!camera_cs": _image_panel("/camera_cs/image", "/camera_cs/calibration", "/camera_cs/annotations"),
+        "Image!camera_as": _image_panel("/camera_as/image", "/camera_as/calibration", "/camera_as/annotations"),
         "Plot!errors": {"paths": plot_paths, "showXAxisLabels": True, "showYAxisLabels": True,
                         "showLegend": True, "legendDisplay": "floating", "showPlotValuesInLegend": True,
                         "isSynced": True, "xAxisVal": "timestamp", "sidebarDimension": 240,

@@ -52,6 +52,8 @@ def test_every_topic_and_field_of_the_layout_is_recorded(short_run):
         for key in ("imageTopic", "calibrationTopic"):
             if key in mode:
                 assert schemas[mode[key]][0] == "protobuf", (panel_id, mode[key])
+        for topic in mode.get("annotations", {}):
+            assert schemas[topic][0] == "protobuf", (panel_id, topic)
         for topic in cfg.get("topics", {}):
             assert topic in schemas, (panel_id, topic)
         for path in cfg.get("paths", []):

@@ -22,6 +22,7 @@ from .conftest import SHORT_STOP_S
 
 JS = Path(__file__).resolve().parent / "js"
 STAMPED = {"foxglove.CompressedImage", "foxglove.CameraCalibration", "foxglove.PoseInFrame"}
+IMAGE_PX = 1024
 
 
 def _official(name):
@@ -78,7 +79,7 @@ def test_every_foxglove_message_is_valid(decoded):
     by_type = Counter(name for _, _, name, _ in decoded)
     assert set(by_type) == {"foxglove.CompressedImage", "foxglove.FrameTransforms",
                             "foxglove.CameraCalibration", "foxglove.SceneUpdate",
-                            "foxglove.PoseInFrame"}, by_type
+                            "foxglove.PoseInFrame", "foxglove.ImageAnnotations"}, by_type
     frames = set()
     for topic, t, name, msg in decoded:
         if name in STAMPED:
@@ -106,6 +107,35 @@ def test_every_foxglove_message_is_valid(decoded):
             assert np.array_equal(p[:, :3], k) and k[0, 0] > 0 and k[0, 0] == k[1, 1]
             assert (msg.width, msg.height) == (1024, 1024)
             assert k[0, 2] == pytest.approx((msg.width - 1) / 2)
+
+
+def test_each_image_has_its_annotations_and_the_fix_reprojects_onto_the_detections(decoded):
+    images = {(topic.rsplit("/", 1)[0], t) for topic, t, n, _ in decoded if n == "foxglove.CompressedImage"}
+    notes = [(topic, t, m) for topic, t, n, m in decoded if n == "foxglove.ImageAnnotations"]
+    # one annotation message per image, next to it (/<camera>/annotations), at its time
+    assert {(topic.rsplit("/", 1)[0], t) for topic, t, _ in notes} == images
+    assert len(notes) == len(images) and all(topic.endswith("/annotations") for topic, _, _ in notes)
+    fixes = 0
+    for topic, t, msg in notes:
+        parts = list(msg.circles) + list(msg.points) + list(msg.texts)
+        assert all(_stamp_ns(a.timestamp) == t for a in parts), topic
+        assert len(msg.texts) == 1
+        detected = np.array([[c.position.x, c.position.y] for c in msg.circles]).reshape(-1, 2)
+        assert np.all((detected >= 0) & (detected <= IMAGE_PX)), topic
+        if not msg.points:  # no fix: said so, nothing reprojected
+            assert msg.texts[0].text.startswith("no fix"), msg.texts[0].text
+            continue
+        fixes += 1
+        (reproj,) = msg.points
+        uv = np.array([[p.x, p.y] for p in reproj.points])
+        # the fix's model points land on the features it used, one each; their RMS
+        # distance is the reprojection error the text gives (SC2's ArUco corners:
+        # the fix's RMS is this reprojection), within the pipeline's 2 px limit
+        assert len(uv) == len(detected) > 0
+        rms = float(np.sqrt(np.mean(np.sum((uv - detected) ** 2, axis=1))))
+        assert rms == pytest.approx(float(msg.texts[0].text.rsplit(" ", 2)[-2]), abs=0.02), topic
+        assert rms <= 2.0 + 0.02, topic
+    assert fixes > 0
 
 
 def test_scene_is_one_entity_set_attached_to_frames(decoded):
@@ -195,3 +225,7 @@ def test_an_independent_reader_reads_every_message(short_run, decoded):
             assert sample["K"] == list(first.K)
         elif entry["schema"] == "foxglove.PoseInFrame":
             assert sample["position"]["x"] == first.pose.position.x
+        elif entry["schema"] == "foxglove.ImageAnnotations":
+            assert sample == {"circles": [[c.position.x, c.position.y] for c in first.circles],
+                              "points": [len(p.points) for p in first.points],
+                              "texts": [t.text for t in first.texts]}

@@ -56,7 +56,8 @@ for await (const msg of reader.readMessages()) {
     types.set(schema.id, type);
   }
   const obj = toObject(type, msg.data);
-  const stamp = obj.timestamp ?? obj.transforms?.[0]?.timestamp ?? obj.entities?.[0]?.timestamp;
+  const stamp = obj.timestamp ?? obj.transforms?.[0]?.timestamp ?? obj.entities?.[0]?.timestamp ??
+    obj.texts?.[0]?.timestamp ?? obj.circles?.[0]?.timestamp;
   if (stamp !== undefined && stamp.seconds * 1e9 + stamp.nanos !== Number(msg.logTime)) {
     entry.stampMismatch = (entry.stampMismatch ?? 0) + 1;
   }
@@ -73,6 +74,10 @@ for await (const msg of reader.readMessages()) {
     entry.sample = { width: obj.width, height: obj.height, K: obj.K ?? obj.k };
   } else if (schema.name === "foxglove.PoseInFrame") {
     entry.sample = { frameId: obj.frame_id ?? obj.frameId, position: obj.pose.position };
+  } else if (schema.name === "foxglove.ImageAnnotations") {
+    entry.sample = { circles: obj.circles.map((c) => [c.position.x, c.position.y]),
+                     points: obj.points.map((p) => p.points.length),
+                     texts: obj.texts.map((t) => t.text) };
   }
 }
 await handle.close();
