@@ -35,11 +35,11 @@ import numpy as np
 
 from proxops.units.common import quaternion as quat
 
-from proxops.units.common.scenario_data import composer, instance_parameters
+from proxops.units.common.scenario_data import composer, instance_parameters, unit_parameters
 
 from . import testing
-from .model import CameraModel
-from .slave import spacecraft_config
+from .model import CameraModel, log_jpeg
+from .slave import instance_config, spacecraft_config
 from .vision import Prior
 
 DEG = np.pi / 180.0
@@ -278,6 +278,70 @@ def sample_views(path: str, cameras: dict, seed: int = 0) -> None:
     cv2.imwrite(path, np.vstack(rows))
 
 
+FRAME_STAGES = ("render", "detect", "solve", "noise", "jpeg")
+
+
+def frame_costs(compose, n_frames: int = 20, seed: int = 0) -> dict:
+    """Per-frame cost (ms, median) of each stage of the four scenario cameras
+    with every setting their instance has in the scenario (realism, lens,
+    frames for the log), at the scenario's start geometry (chaser, target and
+    arm as the plant starts them), the chaser jittered by 1 cm / 0.2 deg per
+    frame, frames 0.2 s apart (the motion blur's previous view). "render" is
+    the critical path's drawing (view, rasteriser, blur, distortion, adding
+    the noise); "detect" and "solve" the pipeline (features; identification
+    + PnP); "noise" (drawn one frame ahead) and "jpeg" (the frame for the
+    log, encoded while the pipeline runs) are the two worker-thread pieces,
+    timed alone here."""
+    from proxops.units.common import arm_model
+    from .geometry import Poses
+    composed = {}
+    out = {}
+    rng = np.random.default_rng(seed)
+    for name, (scenario, inst) in CAMERAS.items():
+        if scenario not in composed:
+            composed[scenario] = composer(compose, scenario)(scenario)
+        plant = unit_parameters(composed[scenario], "plant")
+        model = CameraModel(instance_config(instance_parameters(composed[scenario], inst), seed=seed,
+                                            save_frames=False))  # JPEG timed alone below
+        ee = name.endswith("_arm")  # the arm cameras ride on E
+        arm = arm_model.Arm.kinematic(np.asarray(plant["l_arm"], float), np.asarray(plant["r_A0_C"], float),
+                                      np.asarray(plant["q_C_A0"], float), float(plant["r_link"]))
+        q_arm = np.asarray(plant["q0"], float)
+        times = {k: [] for k in FRAME_STAGES}
+        for k in range(n_frames + 1):
+            r_C_O = np.asarray(plant["r_C_O0"], float) + rng.normal(0.0, 0.01, 3)
+            q_O_C = quat.mul(np.asarray(plant["q_O_C0"], float), quat.from_rotvec(rng.normal(0.0, 0.2 * DEG, 3)))
+            r_B_O, q_O_B = arm_model.end_effector_O(arm, r_C_O, q_O_C, q_arm) if ee else (r_C_O, q_O_C)
+            p = Poses(r_B_O, q_O_B, np.asarray(plant["r_T_O0"], float), np.asarray(plant["q_O_T0"], float), q_arm)
+            t_s = 0.2 * k
+            c0 = time.perf_counter()
+            model.prefetch(t_s)  # as the step before does in a run
+            model.renderer.read_noise.join()
+            c1 = time.perf_counter()
+            image, _ = model.capture(t_s, p)
+            c2 = time.perf_counter()
+            log_jpeg(image, model.cfg.optics.read_noise_dn)  # the frame for the log, as _save encodes it
+            c3 = time.perf_counter()
+            if k == 0:
+                continue  # the first frame has no previous view (no blur) and warms caches
+            detect, solve = model.pipeline.timing_s
+            times["render"].append(c2 - c1 - detect - solve)
+            times["detect"].append(detect)
+            times["solve"].append(solve)
+            times["noise"].append(c1 - c0)
+            times["jpeg"].append(c3 - c2)
+        out[name] = {k: 1e3 * float(np.median(v)) for k, v in times.items()}
+    return out
+
+
+def print_frame_costs(costs: dict) -> None:
+    print("| camera | " + " | ".join(FRAME_STAGES) + " | critical path |")
+    print("| --- " * (len(FRAME_STAGES) + 2) + "|")
+    for name, c in costs.items():
+        path = c["render"] + c["detect"] + c["solve"]
+        print(f"| {name} | " + " | ".join(f"{c[k]:.2f}" for k in FRAME_STAGES) + f" | {path:.2f} |")
+
+
 def main(argv=None, compose=None) -> int:
     ap = argparse.ArgumentParser(prog="proxops bench camera", description=__doc__.split("\n")[0])
     ap.add_argument("--frames", type=int, default=25, help="frames per range (default 25)")
@@ -285,6 +349,8 @@ def main(argv=None, compose=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--fit", action="store_true", help="print the camera_ideal error model fitted to the results")
     ap.add_argument("--threads", type=int, default=1, help="OpenCV threads (default 1: the one-core figure)")
+    ap.add_argument("--frame-costs", action="store_true",
+                    help="per-frame cost of each stage (ms, median) of the four scenario cameras as the scenarios set them")
     ap.add_argument("--sun-sweep", action="store_true",
                     help="detection rate and pose error versus the sun angle (markdown table) instead of the range cases")
     args = ap.parse_args(argv)
@@ -292,6 +358,10 @@ def main(argv=None, compose=None) -> int:
     cv2.setNumThreads(args.threads)
     cameras = scenario_cameras(compose)
     t0 = time.perf_counter()
+    if args.frame_costs:
+        print_frame_costs(frame_costs(compose, n_frames=args.frames, seed=args.seed))
+        print(f"\n({time.perf_counter() - t0:.1f} s, {args.threads} OpenCV thread(s))")
+        return 0
     if args.sun_sweep:
         print_sun_table(sun_sweep(cameras, n_frames=args.frames, seed=args.seed))
         print(f"\n({time.perf_counter() - t0:.1f} s)")

@@ -77,6 +77,11 @@ class CameraConfig:
     frame_tag: str = "camera"
     frame_png: bool = False  # False: JPEG (log_jpeg)
     debug_overlay: bool = False
+    # a frame whose result is due after the step that takes it (latency_s
+    # beyond the step) is rendered and processed in a worker thread while the
+    # other units step (README, "Worker threads and determinism"); False: in
+    # the stepping thread, the same numbers
+    pipelined: bool = True
 
     def __post_init__(self):
         if self.marker_set not in mk.MARKER_SETS:
@@ -123,11 +128,15 @@ class CameraModel:
         self.reset()
 
     def reset(self) -> None:
+        self.discard()
         self.state = CameraState(LatencyQueue(self.cfg.latency_s))
         self.last_image: np.ndarray | None = None  # diagnostics, not state
         self.last_measurement: vs.Measurement | None = None
         self.render_time_s = 0.0
         self.failures: list[tuple[float, str]] = []  # (image time, reason) of frames the pipeline failed on
+        # the frame in flight in a worker thread: (t_image, its state, Worker of
+        # _capture); collected by settle() (not state: settled before a snapshot)
+        self._in_flight: tuple[float, CameraState, Worker] | None = None
 
     # --- geometry -------------------------------------------------------------------
     def sun_O(self, p: Poses, t_s: float) -> tuple[np.ndarray, bool]:
@@ -171,13 +180,21 @@ class CameraModel:
     # --- one frame --------------------------------------------------------------------
     def capture(self, t_s: float, p: Poses, prior: vs.Prior | None = None) -> tuple[np.ndarray, vs.Measurement]:
         """Render and process the image of instant t (no timing logic)."""
+        image, m, failure = self._capture(t_s, p, prior, self.state)
+        if failure is not None:
+            self.failures.append(failure)
+        return image, m
+
+    def _capture(self, t_s: float, p: Poses, prior: vs.Prior | None, st: CameraState):
+        """The frame of instant t from the poses and the state ``st`` (which it
+        advances): (image, measurement, (t, reason) of a failed frame or None).
+        Touches nothing else a step reads, so it may run in a worker thread."""
         if self.cfg.outage_start_s <= t_s < self.cfg.outage_end_s:
             m = vs.Measurement.invalid("camera outage")
             self.last_image, self.last_measurement = None, m
-            return None, m
+            return None, m, None
         view = self.view(p, t_s)
         previous = None
-        st = self.state
         if self.cfg.optics.exposure_s > 0.0 and st.last_view is not None:
             previous = _extrapolate_back(st.last_view, (t_s, view), self.cfg.optics.exposure_s)
         t_ns = int(round(t_s * 1e9))
@@ -194,13 +211,14 @@ class CameraModel:
             saver = Worker(self._save, image, None, t_ns)
         # markers the arm cuts are not used (ArUco; the point sets are hidden by the drawing alone)
         hidden = hidden_markers(self.marker_set.aruco, view.to_S, view.capsules_S)
+        failure = None
         try:
             m = self.pipeline.measure(image, prior, hidden)
         except (cv2.error, np.linalg.LinAlgError, ValueError, FloatingPointError) as exc:
             # a frame the image processing chokes on is a lost frame, not the end
             # of the run: reported (warnings), counted, and never a pose
             m = vs.Measurement.invalid(f"image processing failed: {type(exc).__name__}: {exc}")
-            self.failures.append((t_s, m.reason))
+            failure = (t_s, m.reason)
         finally:
             if saver is not None:
                 saver.result()  # the frame's file exists when its step ends, as without the thread
@@ -211,27 +229,58 @@ class CameraModel:
             self._save(image, m, t_ns)
         elif self.cfg.save_frames:
             self._save_annotations(m, t_ns)
-        return image, m
+        return image, m, failure
 
     def close(self) -> None:
         """No work left running in a worker thread (the end of a run)."""
+        self.discard()
         self.renderer.read_noise.wait()
 
     def prefetch(self, t_image: float) -> None:
         """The next image is expected at t_image: draw its read noise now, in a
         worker thread (a guess only saves time; another image time draws its
-        own noise, the same bits)."""
-        if not self.cfg.outage_start_s <= t_image < self.cfg.outage_end_s:
+        own noise, the same bits). Not while a frame is in flight: that one
+        takes the noise queued for it itself."""
+        if self._in_flight is None and not self.cfg.outage_start_s <= t_image < self.cfg.outage_end_s:
             self.renderer.prefetch_noise(int(round(t_image * 1e9)), self.cfg.seed)
 
     def step(self, t_image: float, p: Poses, t_out: float, prior: vs.Prior | None = None) -> dict:
-        """Take the image at t_image; return the outputs valid at t_out."""
+        """Take the image at t_image; return the outputs valid at t_out. A
+        result due later than t_out is computed in a worker thread and
+        collected (settle) before anything can read it: the next step, a
+        publish at or after its due time, a state snapshot, the end."""
+        self.settle()  # this frame starts from the previous one's state (prior, blur)
+        if self.cfg.pipelined and t_image + self.cfg.latency_s > t_out + _DUE_EPS_S:
+            self._in_flight = (t_image, self.state, Worker(self._capture, t_image, p, prior, self.state))
+            return self.publish(t_out)
         _, m = self.capture(t_image, p, prior)
         self.state.queue.push(t_image, measurement_outputs(m, t_image))
         return self.publish(t_out)
 
+    def settle(self) -> None:
+        """Wait for the frame in flight, if any, and queue its result."""
+        if self._in_flight is not None:
+            t_image, st, worker = self._in_flight
+            self._in_flight = None
+            _, m, failure = worker.result()
+            if failure is not None:
+                self.failures.append(failure)
+            st.queue.push(t_image, measurement_outputs(m, t_image))
+
+    def discard(self) -> None:
+        """Wait for the frame in flight, if any, and drop it (a reset or a
+        restored state: its result belongs to a timeline left behind)."""
+        in_flight, self._in_flight = getattr(self, "_in_flight", None), None
+        if in_flight is not None:
+            try:
+                in_flight[2].result()
+            except Exception:  # noqa: BLE001 -- the dropped frame's failure is nobody's
+                pass
+
     def publish(self, t_out: float) -> dict:
         """Outputs at t_out: the newest result whose latency has elapsed."""
+        if self._in_flight is not None and self._in_flight[0] + self.cfg.latency_s <= t_out + _DUE_EPS_S:
+            self.settle()
         return self.state.queue.publish(t_out)
 
     # --- frames for the log ---------------------------------------------------------
@@ -301,6 +350,9 @@ def log_jpeg(gray: np.ndarray, read_noise_dn: float) -> bytes:
     out = io.BytesIO()
     Image.fromarray(img).save(out, "JPEG", qtables=[_LOG_QTABLE], optimize=True)
     return out.getvalue()
+
+
+_DUE_EPS_S = 1e-9  # as LatencyQueue's: a result due at t_out (within round-off) is published there
 
 
 def measurement_outputs(m: vs.Measurement, t_image: float) -> dict:

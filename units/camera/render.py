@@ -116,6 +116,7 @@ ALBEDO_BLACK = 0.04
 ALBEDO_ARM = 0.35  # arm links: grey thermal blanket (assumed)
 ALBEDO_EARTH = 0.3  # Bond albedo of the Earth
 _EARTH_GRID = 4  # the Earth's limb is computed on a grid this much coarser, then interpolated
+_EARTH_SKIP_MARGIN = 1e-5  # cos units: far above the few float32 ulps of the interpolation
 
 _MIP_CELL_PX = (2, 4, 8, 16, 32)  # ArUco texture resolutions (px per cell)
 
@@ -353,7 +354,16 @@ class Renderer:
         # a 4x coarser grid and interpolated bilinearly, the limb lands within a
         # fraction of a pixel at 1/16 of the cost of every pixel's ray
         h, w = img.shape
-        cos_field = cv2.resize(self._rays @ c, (w, h), interpolation=cv2.INTER_LINEAR)
+        coarse = self._rays @ c
+        # every full-resolution value is a convex combination of coarse ones
+        # (weights 1/8 .. 7/8, exact in float32): when no coarse value reaches
+        # the limb, no pixel does (the margin covers the rounding of the two
+        # passes), so the full-frame resize and test would paint nothing. The
+        # SC2 body camera's cone grazes the Earth in every frame but its image
+        # never holds a pixel of it.
+        if float(coarse.max()) < cos_r - _EARTH_SKIP_MARGIN:
+            return
+        cos_field = cv2.resize(coarse, (w, h), interpolation=cv2.INTER_LINEAR)
         img[cos_field > cos_r] = np.uint8(min(255.0, earth.radiance * self.scene_dn + 0.5))
 
     def _draw_panel(self, img, panel: mk.Face, view: View, cam_T) -> None:
@@ -546,33 +556,40 @@ def inset_convex(px: np.ndarray, d: float) -> np.ndarray | None:
     """Convex polygon (N, 2) with every edge moved inward by d pixels, or
     None when it collapses. Written out because no library offers a
     sub-pixel convex inset on numpy arrays: offset each edge line along its
-    inward normal, intersect consecutive lines."""
+    inward normal, intersect consecutive lines. (Neighbours by index arrays
+    rather than np.roll: the same values, half the time on these 4-64
+    vertex polygons.)"""
     p = np.asarray(px, dtype=float)
-    e = np.roll(p, -1, axis=0) - p
+    e = np.concatenate((p[1:], p[:1])) - p
     length = np.hypot(e[:, 0], e[:, 1])
     keep = length > 1e-9
-    p, e, length = p[keep], e[keep], length[keep]
-    if len(p) < 3:
+    if not keep.all():
+        p, e, length = p[keep], e[keep], length[keep]
+    n = len(p)
+    if n < 3:
         return None
-    area2 = float(np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1]))
+    nxt, prv = np.r_[1:n, 0], np.r_[n - 1, 0:n - 1]
+    x, y = p[:, 0], p[:, 1]
+    area2 = float(np.sum(x * y[nxt] - x[nxt] * y))
     if abs(area2) < 1e-12:
         return None
     sign = 1.0 if area2 > 0 else -1.0
     normal = sign * np.column_stack((-e[:, 1], e[:, 0])) / length[:, None]  # inward
     q = p + d * normal  # a point on each offset edge line
-    e_prev, q_prev = np.roll(e, 1, axis=0), np.roll(q, 1, axis=0)
+    e_prev, q_prev = e[prv], q[prv]
     # vertex i = intersection of offset line i-1 (q_prev + s e_prev) and line i (q + t e)
     denom = e_prev[:, 0] * e[:, 1] - e_prev[:, 1] * e[:, 0]
-    if np.any(np.abs(denom) < 1e-12 * length * np.roll(length, 1)):
+    if np.any(np.abs(denom) < 1e-12 * length * length[prv]):
         return None
     diff = q - q_prev
     s_ = (diff[:, 0] * e[:, 1] - diff[:, 1] * e[:, 0]) / denom
     out = q_prev + s_[:, None] * e_prev
-    area2_out = float(np.sum(out[:, 0] * np.roll(out[:, 1], -1) - np.roll(out[:, 0], -1) * out[:, 1]))
+    ox, oy = out[:, 0], out[:, 1]
+    area2_out = float(np.sum(ox * oy[nxt] - ox[nxt] * oy))
     if area2_out * sign <= 0.0 or abs(area2_out) > abs(area2):
         return None
     # edges that flipped direction mean the inset polygon degenerated
-    if np.any(np.sum((np.roll(out, -1, axis=0) - out) * e, axis=1) <= 0.0):
+    if np.any(np.sum((out[nxt] - out) * e, axis=1) <= 0.0):
         return None
     return out
 
@@ -603,6 +620,11 @@ class ReadNoise:
     def prefetch(self, t_ns: int, seed: int) -> None:
         self.wait()  # at most one draw in flight
         self._pending = ((seed, t_ns), Worker(self.draw, t_ns, seed))
+
+    def join(self) -> None:
+        """Let a draw in flight finish and keep it for its frame (benchmarks)."""
+        if self._pending is not None:
+            self._pending[1].result()
 
     def wait(self) -> None:
         """Let a draw in flight finish (the end of a run) and forget it."""

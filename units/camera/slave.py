@@ -83,15 +83,22 @@ def camera_config(p, frame_dir: str = "frames", frame_tag: str = "camera") -> Ca
         outlier_px=float(p.outlier_px), track_timeout_s=float(p.track_timeout),
         save_frames=bool(p.save_frames), frame_dir=frame_dir,
         frame_tag=frame_tag, frame_png=bool(p.frame_png),
-        debug_overlay=bool(p.debug_overlay))
+        debug_overlay=bool(p.debug_overlay), pipelined=bool(p.pipelined))
 
 
 def spacecraft_config(instance_parameters: dict, **changes) -> CameraConfig:
     """The camera a scenario instance describes -- its spacecraft data and lens
     (slave names, plain values) -- with every other setting at the unit's default
     and ``changes`` to CameraConfig fields: for tests and the benchmark."""
+    return instance_config({k: v for k, v in instance_parameters.items() if k in SYSTEM_PARAMETERS + LENS_PARAMETERS},
+                           **changes)
+
+
+def instance_config(instance_parameters: dict, **changes) -> CameraConfig:
+    """The camera with every parameter the instance sets (slave names, plain
+    values; the rest at the unit's default) and ``changes`` to CameraConfig fields."""
     values = {p.name: p.default for p in CameraSlave.parameters}
-    values.update({k: v for k, v in instance_parameters.items() if k in SYSTEM_PARAMETERS + LENS_PARAMETERS})
+    values.update({k: v for k, v in instance_parameters.items() if k in values})
     p = types.SimpleNamespace(**{k: np.array(v, float) if isinstance(v, list) else v for k, v in values.items()})
     return replace(camera_config(p), **changes)
 
@@ -163,6 +170,8 @@ class CameraSlave(UnitSlave):
         Param("save_frames", False, description="write every image to frame_dir for the log"),
         Param("frame_png", False, description="save PNG instead of JPEG"),
         Param("debug_overlay", False, description="saved frames carry detections and reprojected axes"),
+        Param("pipelined", True,
+              description="a frame whose result is due after its step (latency beyond the step) is processed in a worker thread while the other units step; false: in the stepping thread (same numbers)"),
     ]
 
     def setup(self, p):
@@ -202,6 +211,16 @@ class CameraSlave(UnitSlave):
         if self._frame_period == 0.0 or t + dt >= self._next_frame_t - 1e-9:
             self.model.prefetch(t + dt)  # the next step starts with an image
         return out
+
+    def _get_fmu_state(self):
+        if getattr(self, "model", None) is not None:
+            self.model.settle()  # a frame in flight becomes a queued result, which the state holds
+        return super()._get_fmu_state()
+
+    def _set_fmu_state(self, state):
+        if getattr(self, "model", None) is not None:
+            self.model.discard()  # computed from the timeline being left
+        super()._set_fmu_state(state)
 
     def terminate(self):
         model = getattr(self, "model", None)  # None: terminated before initialisation ended
