@@ -66,6 +66,7 @@ __all__ = ["UnitSlave", "Param", "Port", "UnitError"]
 _DTYPES = {"Real": np.float64, "Integer": np.int64, "Boolean": np.bool_}
 _VARIABLE_CLASSES = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
 _PY_SCALAR = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
+_LAYOUT_ORDER = {"output": 0, "input": 1}   # then parameters: see _register_ports
 # at most this many different value-reference lists get a kept access plan per
 # type and direction (a master uses a handful, the same ones at every step)
 _MAX_PLANS = 256
@@ -306,11 +307,12 @@ class UnitSlave(Fmi2Slave):
         # The values of all variables of one type live in one flat array, each
         # port's array being a view into it: a get/set is then one numpy slice or
         # gather/scatter (see _plan) instead of a Python call per scalar, and
-        # one finiteness check covers every Real output. Outputs come first, so
-        # the Real outputs are one contiguous block.
+        # one finiteness check covers every Real output. Outputs come first,
+        # then inputs, so the Real outputs are one contiguous block and the Real
+        # inputs the next (one check covers them too: _current_inputs).
         self._register_strings([p for p in ports if p.type == "String"])
         ports = [p for p in ports if p.type != "String"]
-        layout = sorted(ports, key=lambda port: port.causality != "output")
+        layout = sorted(ports, key=lambda port: _LAYOUT_ORDER.get(port.causality, 2))
         sizes = {kind: sum(p.size for p in ports if p.type == kind) for kind in _DTYPES}
         self._flat = {kind: np.zeros(n, dtype=_DTYPES[kind]) for kind, n in sizes.items()}
         offset = dict.fromkeys(_DTYPES, 0)
@@ -319,8 +321,11 @@ class UnitSlave(Fmi2Slave):
             start = offset[port.type]
             offset[port.type] = start + port.size
             slices[port.name] = slice(start, start + port.size)
-        self._real_outputs = self._flat["Real"][:sum(
-            p.size for p in ports if p.type == "Real" and p.causality == "output")]
+        n_out, n_in = (sum(p.size for p in ports if p.type == "Real" and p.causality == c)
+                       for c in ("output", "input"))
+        self._real_outputs = self._flat["Real"][:n_out]
+        self._real_inputs = self._flat["Real"][n_out:n_out + n_in]
+        self._zero_inputs = np.zeros(n_in)
         self._integer_outputs = frozenset(p.name for p in ports
                                           if p.type == "Integer" and p.causality == "output")
         positions: dict[str, list[tuple[int, int, bool]]] = {kind: [] for kind in _DTYPES}
@@ -410,7 +415,21 @@ class UnitSlave(Fmi2Slave):
         return f"instance {self.instance_name!r} (unit {self.unit_name or type(self).__name__})"
 
     def _current_inputs(self) -> dict:
-        """The input dict: vectors are live read-only views, scalars refreshed here."""
+        """The input dict: vectors are live read-only views, scalars refreshed here.
+
+        The missing-data rule (docs/signals.md, Missing data): no port carries NaN
+        or Inf as data -- a missing measurement is its ``*_valid`` flag false, an
+        absent optional input reads its contract start -- so a non-finite Real
+        input is refused here, once for every unit, naming the input. One dot
+        product with zeros over the block of all Real inputs first (NaN iff some
+        value is NaN or +-Inf; half the cost of isfinite + all): the usual case is
+        one numpy call."""
+        if self._real_inputs.dot(self._zero_inputs) != 0.0:
+            bad = next(p.name for p in self._spec.ports if p.causality == "input"
+                       and p.type == "Real" and not np.isfinite(self._values[p.name]).all())
+            raise UnitError(f"input {bad!r} is not finite: {self._values[bad].tolist()} "
+                            "(missing data is a *_valid flag or an absent optional port, "
+                            "never NaN: docs/signals.md, Missing data)")
         for name, arr, to_py in self._scalar_inputs:
             self._inputs[name] = to_py(arr[0])
         return self._inputs
@@ -476,13 +495,7 @@ class UnitSlave(Fmi2Slave):
             arr = self._outputs[name]
             if arr.dtype == np.float64 and not np.isfinite(arr).all():
                 raise UnitError(f"{during}() returned a non-finite value for output "
-                                f"{name!r}: {arr.tolist()}{self._bad_inputs_note()}")
-
-    def _bad_inputs_note(self) -> str:
-        """Which Real inputs are non-finite: usually the cause of a non-finite output."""
-        bad = [p.name for p in self._spec.ports if p.causality == "input" and p.type == "Real"
-               and not np.isfinite(self._values[p.name]).all()]
-        return f" (non-finite inputs: {', '.join(bad)})" if bad else ""
+                                f"{name!r}: {arr.tolist()}")
 
     def _fail(self, during: str, exc: BaseException):
         if isinstance(exc, (UnitError, ContractError)):
@@ -595,7 +608,7 @@ class UnitSlave(Fmi2Slave):
     # state; value arrays are copied in place because the variable
     # getters/setters hold references to them.
     _NOT_STATE = frozenset({"vars", "log_queue", "_spec", "_values", "_outputs", "_inputs",
-                            "_scalar_inputs", "logger", "_flat", "_real_outputs",
+                            "_scalar_inputs", "logger", "_flat", "_real_outputs", "_real_inputs", "_zero_inputs",
                             "_get_index", "_set_index", "_get_plans", "_set_plans",
                             "_integer_outputs"})
 

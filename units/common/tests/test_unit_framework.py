@@ -402,11 +402,14 @@ def test_integer_output_refuses_a_fraction_and_real_output_a_nan():
         s._write_outputs({"w_meas_C": [0.0, np.nan, 0.0]}, "step")
 
 
-def test_nan_input_is_named_when_it_makes_an_output_nan(faulty):
+@pytest.mark.parametrize("bad", [float("nan"), float("inf")])
+def test_a_non_finite_input_is_refused_before_the_model_sees_it(faulty, bad):
+    """The missing-data rule (docs/signals.md): no port carries NaN as data; the
+    base refuses it for every unit, naming the input, before step() runs."""
     faulty.initialise()
-    faulty.set("w_CI_C", [0.0, float("nan"), 0.0])
+    faulty.set("w_CI_C", [0.0, bad, 0.0])
     with pytest.raises(Exception, match="status 2"):
         faulty.step(0.0, 0.01)
     message = [m for s, m in faulty.messages if s == ERROR][0]
-    assert "non-finite value for output 'w_meas_C'" in message
-    assert "non-finite inputs: w_CI_C" in message
+    assert "input 'w_CI_C' is not finite" in message and "Missing data" in message
+    assert "output" not in message.split("failed:", 1)[1]   # stopped at the input
