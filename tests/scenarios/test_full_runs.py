@@ -21,3 +21,17 @@ def test_full_run_meets_every_declared_requirement(name, tmp_path):
     failed = [r for r in summary["requirements"] if not r["passed"]]
     assert not failed, failed
     parse_report(tmp_path / "report.html")
+
+
+@pytest.mark.timeout(1200)
+@pytest.mark.parametrize("name", ["sc2_leo_tumble_x.toml", "sc2_leo_tumble_z.toml"])
+def test_third_scenario_runs_as_written(name, tmp_path):
+    """Issue 21 point 9: the one-file scenarios (no Python, at most 60 lines) run end
+    to end and meet every requirement SC2 declares, as their headers report."""
+    assert len((SCENARIOS / name).read_text().splitlines()) <= 60
+    summary = run(SCENARIOS / name, tmp_path)
+    assert summary["completed"], summary["error"]
+    assert summary["captured"] is True
+    assert summary["requirements"] and all(r["value"] is not None for r in summary["requirements"])
+    failed = [(r["name"], r["value"]) for r in summary["requirements"] if not r["passed"]]
+    assert not failed, failed
