@@ -21,6 +21,7 @@ import numpy as np
 from proxops.units.camera.geometry import (LatencyQueue, Poses, camera_from_target, feature_in_camera,
                                            invalid_outputs)
 from proxops.units.common import quaternion as quat
+from proxops.units.common.arm_model import Q_Z_TO_X
 
 
 def _v(values) -> np.ndarray:
@@ -29,10 +30,12 @@ def _v(values) -> np.ndarray:
 
 @dataclass(frozen=True)
 class IdealCameraConfig:
-    # mounting and feature frame: neutral placeholders (S on B, F on T); a
-    # scenario gives the camera instance its [system.cameras] entries
+    # mounting and feature frame: neutral placeholders (S at B's origin, F on
+    # T); a scenario gives the camera instance its [system.cameras] entries.
+    # The boresight along +x_B, as the camera unit's default and the camera
+    # slot's behavioural check expect (the host behind the target along x_O)
     r_S_B: np.ndarray = field(default_factory=lambda: _v([0.0, 0.0, 0.0]))
-    q_B_S: np.ndarray = field(default_factory=lambda: quat.IDENTITY.copy())
+    q_B_S: np.ndarray = field(default_factory=lambda: Q_Z_TO_X.copy())
     r_F_T: np.ndarray = field(default_factory=lambda: _v([0.0, 0.0, 0.0]))
     q_T_F: np.ndarray = field(default_factory=lambda: quat.IDENTITY.copy())
     # SC2 ArUco body camera while tracking ("sc2_aruco track" of
