@@ -142,6 +142,15 @@ class DebugPlant:
         self.lib.dbg_state(self.h, _ptr(x))
         return x[:nq + nv + 1]
 
+    def derivatives(self) -> np.ndarray:
+        """The state derivative at the current state and inputs, [q', v', W_joint']
+        (the reference orbit's and the drives' that follow are left off)."""
+        nq, nv, _ = self.dims()
+        xdot = np.zeros(nq + nv + 1 + ORBIT_STATES + DRIVE_STATES)
+        if self.lib.dbg_derivatives(self.h, 1, _ptr(xdot)) != 0:
+            raise RuntimeError(self.message())
+        return xdot[:nq + nv + 1]
+
     def clearance(self) -> tuple[float, tuple[int, int], float]:
         """(chaser-target clearance, body indices of that pair, arm self clearance)."""
         pair = (ct.c_int * 2)()

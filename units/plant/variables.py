@@ -104,6 +104,9 @@ def _parameters() -> list[Var]:
         P("v_stribeck", [0.005] * 7, "rad/s", "Stribeck velocity, joint side"),
         P("b_visc", [0.18] * 7, "N.m.s/rad", "viscous friction, joint side (motor no-load torque at no-load speed, x N^2)"),
         P("v_fric_eps", 1e-3, "rad/s", "friction regularisation: tanh(w / v_fric_eps) replaces sign(w)"),
+        P("rotor_gyro", False, None, "drive_model 1: the body carrying each motor feels its rotor's spin momentum "
+          "h = J_motor N theta' along the joint axis (reaction -dh/dt: -J_motor N theta'' a - w x h) and "
+          "L_tot_* include h", "Boolean"),
         # sloshing
         P("slosh_enabled", True, None, "propellant sloshing modes active (else frozen at their rest points)", "Boolean"),
         P("slosh_model", 1, None, "1 = 3-D pendulum hinged at the tank centre, frequency following the bus "

@@ -13,7 +13,20 @@
  * tau_q is what the drive electronics deliver at the gear output (N kt i, the
  * joint_motors unit). The states [theta (7), theta' (7)] follow the reference
  * orbit's in x. drive_model = 0: the joints are ideal torque sources (tau_q
- * straight onto the link), no states. */
+ * straight onto the link), no states.
+ *
+ * rotor_gyro (off by default): the rotors' spin momentum. Rotor j spins
+ * relative to the body that carries its stator (the parent of link j) at
+ * N theta' about the joint axis a (fixed in that body): h_j = J_motor N theta' a.
+ * The reduced model gives the carrier only -tau_gear; the stator, the friction
+ * and the gear housing together give it -tau_gear - J_motor N theta'' a, and a
+ * carrier turning at w sees the spinning rotor as -w x h. With the option the
+ * carrier gets -dh/dt = -(J_motor N theta'' a + w x h) as an external torque and
+ * L_tot_* count h, so the total angular momentum is conserved with the rotors
+ * in it. The rotor's own equation keeps Spong's approximation: the carrier's
+ * acceleration about a (J_motor N a.w', 1/N of the rotor's inertia term) and
+ * its a.w in the rotor's absolute spin are left out, so E_tot stays the
+ * reduced model's energy (not exact with the option on). */
 #include "plant.h"
 
 int plant_drive_nx(const plant_t *p) { return p->I[I_drive_model] == 1 ? 2 * 7 : 0; }
@@ -58,6 +71,44 @@ double plant_drive_forces(const plant_t *p, const double *q_link, const double *
         power += tau_m[j] * thd[j];
     }
     return power;
+}
+
+/* rotor j's spin axis in the frame of the body carrying it: the joint axis,
+ * fixed in the joint frame, rotated back through Xtree (X_J_P: a_J = E a_P) */
+static void rotor_axis(const mb_body *b, double *a_P) { m3t_mul_v(a_P, b->Xtree.E, b->axis); }
+
+static int rotor_gyro_on(const plant_t *p) { return p->I[I_drive_model] == 1 && p->I[I_rotor_gyro]; }
+
+/* rotor_gyro: each carrier's torque -(J_motor N theta'' a + w x h), added to
+ * the body wrenches f (body coordinates, [n; f]); xd_dot from plant_drive_forces */
+void plant_drive_gyro(const plant_t *p, const mb_kin *kin, const double *xd, const double *xd_dot,
+                      double (*f)[6]) {
+    if (!rotor_gyro_on(p)) return;
+    const mb_model *m = &p->mb;
+    for (int j = 0; j < 7; j++) {
+        const mb_body *b = &m->b[p->k.link[j]];
+        const double JN = p->R[R_J_motor + j] * p->R[R_gear_ratio + j];
+        double a[3], h[3], wxh[3];
+        rotor_axis(b, a);
+        v3_scale(h, a, JN * xd[7 + j]);
+        v3_cross(wxh, kin->v[b->parent], h);
+        for (int c = 0; c < 3; c++) f[b->parent][c] -= JN * xd_dot[7 + j] * a[c] + wxh[c];
+    }
+}
+
+/* rotor_gyro: the rotors' spin momentum in world axes, added to L_N */
+void plant_drive_momentum(const plant_t *p, const mb_kin *kin, double *L_N) {
+    if (!rotor_gyro_on(p)) return;
+    const mb_model *m = &p->mb;
+    const double *thd = p->x + plant_ix_drive(p) + 7;
+    for (int j = 0; j < 7; j++) {
+        const mb_body *b = &m->b[p->k.link[j]];
+        double a[3], h[3], h_N[3];
+        rotor_axis(b, a);
+        v3_scale(h, a, p->R[R_J_motor + j] * p->R[R_gear_ratio + j] * thd[j]);
+        m3_mul_v(h_N, kin->R_N_B[b->parent], h);
+        v3_add(L_N, L_N, h_N);
+    }
 }
 
 void plant_drive_initial(plant_t *p, int ix) {

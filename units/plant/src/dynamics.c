@@ -170,6 +170,7 @@ int plant_derivatives(plant_t *p, double t, const double *x, double *xdot, plant
     }
     const int id = plant_ix_drive(p);
     const double power = plant_drive_forces(p, qj, qdj, x + id, tau_j, xdot + id);
+    plant_drive_gyro(p, kin, x + id, xdot + id, f);
     for (int j = 0; j < 7; j++) tau[m->b[p->k.link[j]].iv] = tau_j[j];
     for (int i = 0; i < m->nb; i++) {
         const mb_body *b = &m->b[i];

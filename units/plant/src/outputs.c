@@ -129,6 +129,7 @@ int plant_outputs(plant_t *p) {
 
     double pN[3], LN[3], h_N[3];
     mb_momentum(m, k, pN, LN);
+    plant_drive_momentum(p, k, LN);
     m3_mul_v(h_N, k->R_N_B[c], &R[R_h_rw_C]);
     v3_add(LN, LN, h_N);
     v3_copy(&R[R_p_tot_I], pN);

@@ -79,6 +79,9 @@ int plant_drive_nx(const plant_t *p);
 double plant_drive_forces(const plant_t *p, const double *q_link, const double *qd_link,
                           const double *xd, double *tau_link, double *xd_dot);
 void plant_drive_initial(plant_t *p, int ix);
+void plant_drive_gyro(const plant_t *p, const mb_kin *kin, const double *xd, const double *xd_dot,
+                      double (*f)[6]);
+void plant_drive_momentum(const plant_t *p, const mb_kin *kin, double *L_N);
 double plant_drive_outputs(plant_t *p, const double *q_link, const double *qd_link);
 /* refuse gears too stiff for the sub-step h_int (w_max: the highest gear mode, rad/s) */
 int plant_drive_check(plant_t *p, double *w_max);

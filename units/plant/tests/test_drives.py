@@ -15,8 +15,9 @@ Free space (gravity off), slosh and panels frozen: nothing else acts."""
 import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
+from scipy.spatial.transform import Rotation
 
-from proxops.units.plant.tests.scenario_plant import scenario_plant
+from proxops.units.plant.tests.scenario_plant import plant_parameters, scenario_plant
 
 FREE = dict(gravity=False, gravity_gradient=False, slosh_enabled=False, flex_enabled=False,
             w_TO_T0=[0.0, 0.0, 0.0])
@@ -186,3 +187,60 @@ def test_gears_too_stiff_for_the_sub_step_are_refused(lib):
                                            r"at \d+ Hz needs h_int <= 0.000\d+ s \(now 0.001 s\)$"):
         stiff.initialize()
     scenario_plant(lib, drive_model=1, k_gear=[4 * 4700.0] * 7, h_int=4e-4).initialize()
+
+
+# --- rotor spin momentum (rotor_gyro) ------------------------------------------
+
+def _rotating_chaser(lib, rotor_gyro: bool, w_bus, qd0, tau_q=None, **extra):
+    plant = scenario_plant(lib, **{**FREE, "w_CO_C0": list(w_bus)}, drive_model=1, rotor_gyro=rotor_gyro,
+                           qd0=list(qd0), **extra)
+    plant.initialize()
+    if tau_q is not None:
+        plant.set("tau_q", tau_q)
+    return plant
+
+
+def test_rotor_gyro_torque_on_the_bus_is_minus_w_cross_h_minus_the_spin_up_reaction(lib):
+    """Joint 1's rotor sits on the bus, spinning about z_A0 at N qd_1 with the
+    joint: the bus gets the couple -w_C x h - J_motor N theta''_1 a (h = J_motor
+    N qd_1 a, a = z_A0 in C from the scenario's q_C_A0, theta''_1 = tau_1 / J_r
+    with the gear unloaded at t = 0). A couple n on the free-floating root is the
+    generalized force [n, 0, ...], so the accelerations change by H^-1 [n, 0, ...],
+    H from the plant's CRBA, against the same state without the option."""
+    w_bus, qd_1, tau_1 = np.array([0.02, -0.01, 0.05]), 0.3, 0.8
+    qd0, tau = np.zeros(7), np.zeros(7)
+    qd0[0], tau[0] = qd_1, tau_1
+    on = _rotating_chaser(lib, True, w_bus, qd0, tau, **NO_FRICTION)
+    off = _rotating_chaser(lib, False, w_bus, qd0, tau, **NO_FRICTION)
+    nq, nv, _ = on.dims()
+    dv = on.derivatives()[nq:nq + nv] - off.derivatives()[nq:nq + nv]
+    q_C_A0 = np.asarray(plant_parameters()["q_C_A0"], float)   # scalar first
+    a = Rotation.from_quat(np.roll(q_C_A0, -1)).apply([0.0, 0.0, 1.0])
+    h = J_MOTOR * N * qd_1 * a
+    couple = -np.cross(w_bus, h) - J_MOTOR * N * (tau_1 / J_R) * a
+    Q = np.zeros(nv)
+    Q[:3] = couple
+    expected = np.linalg.solve(on.crba(on.state()[:nq]), Q)
+    assert np.linalg.norm(couple) > 1e-4   # both terms there: 3.2e-5 and 8e-3 N m
+    np.testing.assert_allclose(dv, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
+
+
+def test_rotor_gyro_total_momentum_with_the_rotors_is_conserved(lib):
+    """Free space, friction on, every motor driven for 0.5 s then left alone,
+    the bus turning: with rotor_gyro the links' momentum plus the rotors' spin
+    momentum (L_tot_I counts both) stays put while the rotors carry ~1e-3 N m s:
+    within 1e-6 of it at a 0.25 ms sub-step (what is left is the integrator's
+    error, 3e-8 of it, the same without the option; a missing or misdirected
+    rotor term would leave a drift of the rotors' momentum itself)."""
+    tau = np.array([1.0, -0.8, 0.6, -0.5, 0.4, -0.3, 0.2])
+    plant = _rotating_chaser(lib, True, [0.01, -0.02, 0.03], np.zeros(7), tau, h_int=2.5e-4)
+    L0 = plant.get("L_tot_I")
+    drift, spin = 0.0, 0.0
+    for i in range(100):
+        if i == 50:
+            plant.set("tau_q", np.zeros(7))
+        plant.step(0.01)
+        drift = max(drift, np.linalg.norm(plant.get("L_tot_I") - L0))
+        spin = max(spin, J_MOTOR * N * np.abs(plant.get("qd_motor")).max())
+    assert spin > 5e-4
+    assert drift < 1e-6 * spin
