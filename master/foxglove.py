@@ -143,13 +143,23 @@ def image_annotations(t_ticks: int, doc):
     return m.ImageAnnotations(circles=circles, points=points, texts=texts)
 
 
+def _rotation(q_wxyz):
+    """q as given; a zero (or non-finite) quaternion -- an output that has no value
+    yet, e.g. a reference before its first fix -- is written as the identity, so
+    every rotation on /tf is one."""
+    q = [float(v) for v in q_wxyz]
+    n = math.sqrt(sum(v * v for v in q))
+    return q if n > 0 and math.isfinite(n) else [1.0, 0.0, 0.0, 0.0]
+
+
 def frame_transforms(t_ticks: int, frames):
-    """frames: iterable of (parent, child, translation xyz, quaternion wxyz)."""
+    """frames: iterable of (parent, child, translation xyz, quaternion wxyz); a
+    quaternion without a value yet is written as the identity (_rotation)."""
     m = messages()
     stamp = timestamp(t_ticks)
     return m.FrameTransforms(transforms=[
         m.FrameTransform(timestamp=stamp, parent_frame_id=p, child_frame_id=c,
-                         translation=vector3(r), rotation=quaternion(q))
+                         translation=vector3(r), rotation=quaternion(_rotation(q)))
         for p, c, r, q in frames])
 
 

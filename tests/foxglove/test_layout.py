@@ -93,8 +93,11 @@ def test_the_layouts_user_script_computes_the_scenarios_errors(short_run):
     for name, (_label, text) in gen.ERRORS.items():
         t, v = signals.evaluate(Expression(text, name), name)
         want = np.interp(t_control, t, v)
-        got = np.array([o[name] for o in outputs])
+        # undefined where both say so (a zero reference quaternion before the first
+        # fix: NaN here, null from the script)
+        got = np.array([np.nan if o[name] is None else o[name] for o in outputs], dtype=float)
         # angles from acos near 1 carry ~sqrt(machine eps) rad of rounding (1e-6 deg),
         # whatever the order of the sums; everything else agrees to rounding
         atol = 2e-6 if name.endswith("_deg") else 1e-12
-        assert np.allclose(got, want, rtol=1e-9, atol=atol), name
+        assert np.allclose(got, want, rtol=1e-9, atol=atol, equal_nan=True), name
+        assert np.isfinite(got).mean() > 0.5, name  # mostly defined
