@@ -251,6 +251,10 @@ class CameraModel:
         publish at or after its due time, a state snapshot, the end."""
         self.settle()  # this frame starts from the previous one's state (prior, blur)
         if self.cfg.pipelined and t_image + self.cfg.latency_s > t_out + _DUE_EPS_S:
+            # deterministic whatever the thread timing: the worker computes the
+            # frame from its arguments and the state it was handed (nothing else
+            # reads or writes either until settle), and settle runs at fixed
+            # points of the schedule, never "when the thread is done"
             self._in_flight = (t_image, self.state, Worker(self._capture, t_image, p, prior, self.state))
             return self.publish(t_out)
         _, m = self.capture(t_image, p, prior)
