@@ -1,7 +1,34 @@
-"""Shared fixtures: small C FMUs compiled once per test session."""
+"""Shared fixtures: small C FMUs compiled once per test session; how the suite is
+shared between the workers of ``pytest -n 2 --dist loadgroup`` (README, .ci/run)."""
 import textwrap
+from collections import Counter
 
 import pytest
+
+# tests that use this session fixture (tests/foxglove/conftest.py: one short SC2 run)
+# run on one worker, so that the run is made once
+SHARED_RUN_FIXTURES = ("short_run",)
+
+
+def pytest_collection_modifyitems(config, items):
+    """One xdist group per test file, so that a file's module fixtures (a built FMU,
+    a scenario run) are made once, as without xdist; one group for the tests of a
+    shared session run; a test's own ``xdist_group`` mark is kept. The groups with
+    the most ``slow`` tests come first (the order is stable otherwise), so the
+    longest ones do not start last on a worker. Every worker collects, and so
+    sorts, the same way."""
+    groups = {}
+    for item in items:
+        mark = item.get_closest_marker("xdist_group")
+        if mark is not None:
+            group = mark.kwargs.get("name", mark.args[0] if mark.args else "default")
+        else:
+            shared = [f for f in SHARED_RUN_FIXTURES if f in getattr(item, "fixturenames", ())]
+            group = shared[0] if shared else item.nodeid.split("::")[0]
+            item.add_marker(pytest.mark.xdist_group(group))
+        groups[item] = group
+    slow = Counter(groups[i] for i in items if i.get_closest_marker("slow"))
+    items.sort(key=lambda i: -slow[groups[i]])
 
 from proxops.master import demo
 
