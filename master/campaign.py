@@ -5,10 +5,13 @@ overrides (``--set inst.par=value``, ``--replace inst=unit``), so a campaign run
 can always be reproduced alone with ``proxops run``: the exact overrides of run
 k are written to ``runs/run_k/overrides.json``.
 
-Each run is a separate ``python -m proxops.master.cli run`` process: an FMU that
-crashes or hangs takes down only its run (recorded with its reason and a time
-limit), never the campaign, and runs are independent of which worker or executor
-ran them. Executors: a local process pool (default, one worker per core) or a
+Each run is an ordinary ``proxops run`` command line, in a process apart from the
+campaign: an FMU that crashes or hangs takes down only its run (recorded with
+its reason and a time limit), never the campaign, and runs are independent of
+which worker or executor ran them. A worker keeps its run process from one run
+to the next (:class:`RunProcess`; the imports are made once, the FMUs are loaded
+and instantiated anew by every run), and starts a new one after a run that
+ended it, after a run stopped at its time limit, and every RUNS_PER_PROCESS runs. Executors: a local process pool (default, one worker per core) or a
 Dask cluster (``--scheduler tcp://host:port``); both execute the same function on
 the same inputs, so results are identical.
 
@@ -46,6 +49,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -231,8 +235,121 @@ def failure_reason(stderr: str, returncode: int) -> str:
     return f"exit status {returncode}"
 
 
-def execute(scenario_path: str, spec: RunSpec, timeout_s: float, stop_time=None) -> dict:
-    """Run one campaign member in a fresh process; never raises for run failures."""
+# -- a worker's run process, kept from one run to the next ------------------------
+RUNS_PER_PROCESS = 50  # then a new one: what one run leaves behind cannot pile up
+
+
+def serve() -> None:
+    """The run process of a campaign worker (``python -c 'from proxops.master.campaign
+    import serve; serve()'``): runs ``proxops run`` command lines one after another,
+    each read as one JSON line from stdin, its stderr into the file the request
+    names, and answers each with one JSON line ``{"rc": exit code}``. The modules
+    the units import (numpy, scipy, OpenCV, pinocchio, ...) and the master's are
+    imported once; every run loads and instantiates its FMUs anew, exactly as a
+    fresh process does."""
+    from . import cli
+    from .ssp import remove_extracted
+    reply = os.fdopen(os.dup(1), "w")
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    for line in sys.stdin:
+        req = json.loads(line)
+        err = os.open(req["stderr"], os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        saved = os.dup(1), os.dup(2)
+        os.dup2(devnull, 1)
+        os.dup2(err, 2)
+        try:
+            rc = cli.main(req["argv"])
+        except SystemExit as exc:  # argparse
+            rc = exc.code if isinstance(exc.code, int) else 2
+        except BaseException as exc:  # noqa: BLE001 -- said on the run's stderr, as a fresh process would
+            import traceback
+            traceback.print_exc()
+            rc = 130 if isinstance(exc, KeyboardInterrupt) else 1
+        finally:
+            remove_extracted()
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for fd in (*saved, err):
+                os.close(fd)
+        reply.write(json.dumps({"rc": rc}) + "\n")
+        reply.flush()
+
+
+class RunProcess:
+    """A worker's run process (:func:`serve`): one ``proxops run`` at a time, the
+    same command line a fresh process would get. A run that crashes it, or that has
+    to be killed, ends it; the next run starts a new one."""
+
+    def __init__(self):
+        self.proc = None
+        self.runs = 0
+
+    def _start(self):
+        self.proc = subprocess.Popen(
+            [sys.executable, "-c", "from proxops.master.campaign import serve; serve()"],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+            text=True, bufsize=1, preexec_fn=_die_with_parent)
+        self.runs = 0
+
+    def close(self):
+        if self.proc is not None:
+            if self.proc.poll() is None:
+                self.proc.kill()
+            self.proc.wait()
+            self.proc = None
+
+    def run(self, argv: list, limit_s: float) -> tuple[int, str, bool]:
+        """(exit code, negative for a signal; the run's stderr; whether it had to be
+        stopped after ``limit_s``)."""
+        import select
+        import tempfile
+
+        if self.proc is None or self.proc.poll() is not None or self.runs >= RUNS_PER_PROCESS:
+            self.close()
+            self._start()
+        self.runs += 1
+        fd, err_path = tempfile.mkstemp(prefix="proxops-run-stderr-")
+        os.close(fd)
+        timed_out, rc = False, None
+        try:
+            try:
+                self.proc.stdin.write(json.dumps({"argv": argv, "stderr": err_path}) + "\n")
+                self.proc.stdin.flush()
+            except OSError:
+                pass  # it died: read below
+            for wait_s, then in ((limit_s, signal.SIGTERM), (30.0, signal.SIGKILL), (None, None)):
+                ready, _, _ = select.select([self.proc.stdout], [], [], wait_s)
+                if ready:
+                    line = self.proc.stdout.readline()
+                    if line:
+                        rc = json.loads(line)["rc"]
+                    break
+                timed_out = True
+                self.proc.send_signal(then)  # SIGTERM: the run stops at its next step, with a summary
+            if rc is None:  # the process ended during the run (a crash, or killed)
+                self.proc.wait()
+                rc = self.proc.returncode
+                self.proc = None
+            elif timed_out:
+                self.close()  # stopped by a signal in the middle of a call: not reused
+            with open(err_path, errors="replace") as f:
+                stderr = f.read()
+        finally:
+            os.unlink(err_path)
+        return rc, stderr, timed_out
+
+
+_RUN_PROCESS = RunProcess()  # this worker's (a pool or Dask worker runs one run at a time)
+
+
+def execute(scenario_path: str, spec: RunSpec, timeout_s: float, stop_time=None,
+            fresh_process: bool = False) -> dict:
+    """Run one campaign member in the worker's run process (``fresh_process``: in a
+    process of its own); never raises for run failures."""
     out = Path(spec.out_dir)
     out.mkdir(parents=True, exist_ok=True)
     (out / "result.json").unlink(missing_ok=True)
@@ -242,8 +359,7 @@ def execute(scenario_path: str, spec: RunSpec, timeout_s: float, stop_time=None)
     _atomic_json(out / "overrides.json", {"label": spec.label, **spec.overrides})
     # the run stops itself at the limit (MCAP and summary kept); killed 30 s later if not
     scenario_path = spec.overrides.get("scenario") or scenario_path  # an error-budget source's own
-    cmd = [sys.executable, "-m", "proxops.master.cli", "run", scenario_path, "--out", str(out),
-           "--quiet", "--timeout", repr(float(timeout_s))]
+    cmd = ["run", scenario_path, "--out", str(out), "--quiet", "--timeout", repr(float(timeout_s))]
     for s in spec.overrides.get("sets", []):
         cmd += ["--set", s]
     for r in spec.overrides.get("replaces", []):
@@ -253,19 +369,10 @@ def execute(scenario_path: str, spec: RunSpec, timeout_s: float, stop_time=None)
     if stop_time is not None:
         cmd += ["--stop-time", str(stop_time)]
     t0 = time.monotonic()
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=_die_with_parent)
-    timed_out = False
-    try:
-        _, stderr = proc.communicate(timeout=timeout_s + 30.0)
-    except subprocess.TimeoutExpired:
-        timed_out = True
-        proc.terminate()  # SIGTERM: the run stops at its next step and writes its summary
-        try:
-            _, stderr = proc.communicate(timeout=30)
-        except subprocess.TimeoutExpired:
-            proc.kill()  # hung inside an FMU's code
-            _, stderr = proc.communicate()
+    if fresh_process:
+        returncode, stderr, timed_out = _fresh_run(cmd, timeout_s + 30.0)
+    else:
+        returncode, stderr, timed_out = _RUN_PROCESS.run(cmd, timeout_s + 30.0)
     summary_path = out / "summary.json"
     try:
         summary = json.loads(summary_path.read_text())
@@ -273,18 +380,18 @@ def execute(scenario_path: str, spec: RunSpec, timeout_s: float, stop_time=None)
         summary = {}
     if stale_run is not None and summary.get("run_id") == stale_run:
         summary = {}   # this attempt wrote none
-    ok = not timed_out and proc.returncode == 0 and summary.get("completed", False)
+    ok = not timed_out and returncode == 0 and summary.get("completed", False)
     if ok:
         reason = None
     elif timed_out or "timed out after" in (summary.get("reason") or ""):
         reason = f"timed out after {timeout_s:g} s"
     elif summary.get("reason") not in (None, "running"):
         reason = summary["reason"]  # what the run itself said happened
-    elif proc.returncode < 0:
-        reason = (f"the run process died (signal {-proc.returncode}); "
-                  f"{failure_reason(stderr, proc.returncode)}")
-    elif proc.returncode != 0:
-        reason = failure_reason(stderr, proc.returncode)
+    elif returncode < 0:
+        reason = (f"the run process died (signal {-returncode}); "
+                  f"{failure_reason(stderr, returncode)}")
+    elif returncode != 0:
+        reason = failure_reason(stderr, returncode)
     else:
         reason = "no summary written"
     result = {"index": spec.index, "label": spec.label, "ok": ok, "reason": reason,
@@ -293,6 +400,25 @@ def execute(scenario_path: str, spec: RunSpec, timeout_s: float, stop_time=None)
               "captured": summary.get("captured")}
     _atomic_json(out / "result.json", result)
     return result
+
+
+def _fresh_run(argv: list, limit_s: float) -> tuple[int, str, bool]:
+    """``proxops run`` in a process of its own: (exit code, stderr, stopped at the limit)."""
+    proc = subprocess.Popen([sys.executable, "-m", "proxops.master.cli", *argv],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_die_with_parent)
+    timed_out = False
+    try:
+        _, stderr = proc.communicate(timeout=limit_s)
+    except subprocess.TimeoutExpired:
+        timed_out = True
+        proc.terminate()  # SIGTERM: the run stops at its next step and writes its summary
+        try:
+            _, stderr = proc.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()  # hung inside an FMU's code
+            _, stderr = proc.communicate()
+    return proc.returncode, stderr, timed_out
 
 
 def _run_id(summary_path: Path):

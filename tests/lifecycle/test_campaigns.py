@@ -133,14 +133,16 @@ def test_relative_out_is_absolute_before_it_reaches_the_workers(tmp_path, monkey
 
 
 def _pids_writing(out: Path) -> list[int]:
-    found = []
+    """Processes holding a file under ``out`` open (a run holds its run.mcap and its
+    folder's lock; a worker's run process does so only while it runs one)."""
+    found, prefix = [], str(out) + os.sep
     for p in Path("/proc").iterdir():
-        if p.name.isdigit():
+        if p.name.isdigit() and int(p.name) != os.getpid():
             try:
-                cmd = (p / "cmdline").read_bytes().split(b"\0")
+                targets = [os.readlink(fd) for fd in (p / "fd").iterdir()]
             except OSError:
                 continue
-            if str(out).encode() in b" ".join(cmd) and b"run" in cmd:
+            if any(t.startswith(prefix) for t in targets):
                 found.append(int(p.name))
     return found
 
@@ -180,3 +182,71 @@ def test_identical_campaigns_give_bit_identical_campaign_json(tmp_path, mc_scena
     assert _mc(path, tmp_path / "two", "--runs", 5) == 0
     one, two = ((tmp_path / d / "campaign.json").read_bytes() for d in ("one", "two"))
     assert one == two and json.loads(one)["metrics"]["y_final"]["n"] == 5
+
+
+def _reused_against_fresh(path, tmp_path, n_runs, seed, stop_time=None):
+    """Runs 0..n-1 in one reused run process, then the last run alone in a fresh
+    process: (results in the reused process, the fresh result, the pids used)."""
+    from proxops.master import scenario as scenario_mod
+    from proxops.master.diff import diff_runs
+
+    sc = scenario_mod.load(path)
+    specs = campaign.monte_carlo_runs(sc, n_runs, seed, tmp_path / "reused")
+    worker = campaign.RunProcess()
+    pids = []
+    try:
+        campaign._RUN_PROCESS, saved = worker, campaign._RUN_PROCESS
+        reused = []
+        for spec in specs:
+            reused.append(campaign.execute(str(path), spec, 300.0, stop_time))
+            pids.append(worker.proc.pid)
+    finally:
+        campaign._RUN_PROCESS = saved
+        worker.close()
+    alone = campaign.monte_carlo_runs(sc, n_runs, seed, tmp_path / "fresh")[-1]
+    fresh = campaign.execute(str(path), alone, 300.0, stop_time, fresh_process=True)
+    difference = diff_runs(specs[-1].out_dir, alone.out_dir)
+    assert difference.same, "\n".join(difference.lines)
+    return reused, fresh, pids
+
+
+def test_a_run_in_a_reused_run_process_equals_it_in_a_fresh_process(tmp_path, mc_scenario):
+    """A worker's run process runs the campaign's runs one after another; run k
+    there gives the log (message for message) and result of run k alone in a
+    process of its own."""
+    reused, fresh, pids = _reused_against_fresh(mc_scenario(), tmp_path, 3, 11)
+    assert len(set(pids)) == 1  # the three runs in one process
+    assert all(r["ok"] for r in reused) and fresh["ok"]
+    assert reused[-1]["metrics"] == fresh["metrics"] and reused[-1]["metrics"]
+    assert len({json.dumps(r["metrics"]) for r in reused}) == 3  # the runs differ by their draws
+
+
+def test_a_run_process_is_replaced_after_a_run_that_ended_it(tmp_path, mc_scenario):
+    """A worker's run process that is gone (a crash, the watchdog's exit, here a
+    kill between two runs) is replaced: the next run gets a new one."""
+    from proxops.master import scenario as scenario_mod
+    path = mc_scenario()
+    specs = campaign.monte_carlo_runs(scenario_mod.load(path), 2, 11, tmp_path / "mc")
+    worker = campaign.RunProcess()
+    try:
+        campaign._RUN_PROCESS, saved = worker, campaign._RUN_PROCESS
+        first = campaign.execute(str(path), specs[0], 120.0)
+        pid = worker.proc.pid
+        os.kill(pid, signal.SIGKILL)  # between runs: the next run notices it is gone
+        worker.proc.wait()
+        second = campaign.execute(str(path), specs[1], 120.0)
+        assert first["ok"] and second["ok"] and worker.proc.pid != pid
+    finally:
+        campaign._RUN_PROCESS = saved
+        worker.close()
+
+
+@pytest.mark.slow  # four 0.5 s SC2 runs with every Python unit: ~60 s under load
+def test_a_reused_run_process_gives_sc2_leo_runs_bit_for_bit(tmp_path):
+    """The pythonfmu units (navigation, guidance, control, cameras, sensors) keep no
+    state from one run to the next in a reused run process: run 2 of the SC2
+    Monte Carlo after runs 0 and 1 there is run 2 alone, message for message."""
+    from proxops.master.runner import find_scenario
+    reused, fresh, pids = _reused_against_fresh(find_scenario("sc2-leo"), tmp_path, 3, 7,
+                                                stop_time=0.5)
+    assert len(set(pids)) == 1 and all(r["ok"] for r in reused) and fresh["ok"]
