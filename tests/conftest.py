@@ -13,10 +13,11 @@ SHARED_RUN_FIXTURES = ("short_run",)
 def pytest_collection_modifyitems(config, items):
     """One xdist group per test file, so that a file's module fixtures (a built FMU,
     a scenario run) are made once, as without xdist; one group for the tests of a
-    shared session run; a test's own ``xdist_group`` mark is kept. The groups with
-    the most ``slow`` tests come first (the order is stable otherwise), so the
-    longest ones do not start last on a worker. Every worker collects, and so
-    sorts, the same way."""
+    shared session run; a test's own ``xdist_group`` mark is kept. The longest
+    groups come first, so that they do not start last on a worker: by the longest
+    ``timeout`` a test of the group declares (the authors' own word for a long
+    test), then by their number of ``slow`` tests; the order is stable otherwise.
+    Every worker collects, and so sorts, the same way."""
     groups = {}
     for item in items:
         mark = item.get_closest_marker("xdist_group")
@@ -28,7 +29,12 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.xdist_group(group))
         groups[item] = group
     slow = Counter(groups[i] for i in items if i.get_closest_marker("slow"))
-    items.sort(key=lambda i: -slow[groups[i]])
+    longest = Counter()
+    for i in items:
+        mark = i.get_closest_marker("timeout")
+        if mark is not None and mark.args:
+            longest[groups[i]] = max(longest[groups[i]], float(mark.args[0]))
+    items.sort(key=lambda i: (-longest[groups[i]], -slow[groups[i]]))
 
 from proxops.master import demo
 
