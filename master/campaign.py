@@ -52,6 +52,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -343,7 +344,15 @@ class RunProcess:
         return rc, stderr, timed_out
 
 
-_RUN_PROCESS = RunProcess()  # this worker's (a pool or Dask worker runs one run at a time)
+class _PerThread(threading.local):
+    """One run process per worker thread (a process-pool worker has one thread; a
+    Dask worker may run several runs at once, one per thread)."""
+
+    def __init__(self):
+        self.process = RunProcess()
+
+
+_RUN_PROCESSES = _PerThread()
 
 
 def execute(scenario_path: str, spec: RunSpec, timeout_s: float, stop_time=None,
@@ -372,7 +381,7 @@ def execute(scenario_path: str, spec: RunSpec, timeout_s: float, stop_time=None,
     if fresh_process:
         returncode, stderr, timed_out = _fresh_run(cmd, timeout_s + 30.0)
     else:
-        returncode, stderr, timed_out = _RUN_PROCESS.run(cmd, timeout_s + 30.0)
+        returncode, stderr, timed_out = _RUN_PROCESSES.process.run(cmd, timeout_s + 30.0)
     summary_path = out / "summary.json"
     try:
         summary = json.loads(summary_path.read_text())

@@ -195,13 +195,13 @@ def _reused_against_fresh(path, tmp_path, n_runs, seed, stop_time=None):
     worker = campaign.RunProcess()
     pids = []
     try:
-        campaign._RUN_PROCESS, saved = worker, campaign._RUN_PROCESS
+        campaign._RUN_PROCESSES.process, saved = worker, campaign._RUN_PROCESSES.process
         reused = []
         for spec in specs:
             reused.append(campaign.execute(str(path), spec, 300.0, stop_time))
             pids.append(worker.proc.pid)
     finally:
-        campaign._RUN_PROCESS = saved
+        campaign._RUN_PROCESSES.process = saved
         worker.close()
     alone = campaign.monte_carlo_runs(sc, n_runs, seed, tmp_path / "fresh")[-1]
     fresh = campaign.execute(str(path), alone, 300.0, stop_time, fresh_process=True)
@@ -229,7 +229,7 @@ def test_a_run_process_is_replaced_after_a_run_that_ended_it(tmp_path, mc_scenar
     specs = campaign.monte_carlo_runs(scenario_mod.load(path), 2, 11, tmp_path / "mc")
     worker = campaign.RunProcess()
     try:
-        campaign._RUN_PROCESS, saved = worker, campaign._RUN_PROCESS
+        campaign._RUN_PROCESSES.process, saved = worker, campaign._RUN_PROCESSES.process
         first = campaign.execute(str(path), specs[0], 120.0)
         pid = worker.proc.pid
         os.kill(pid, signal.SIGKILL)  # between runs: the next run notices it is gone
@@ -237,7 +237,7 @@ def test_a_run_process_is_replaced_after_a_run_that_ended_it(tmp_path, mc_scenar
         second = campaign.execute(str(path), specs[1], 120.0)
         assert first["ok"] and second["ok"] and worker.proc.pid != pid
     finally:
-        campaign._RUN_PROCESS = saved
+        campaign._RUN_PROCESSES.process = saved
         worker.close()
 
 
