@@ -566,19 +566,21 @@ def format_targets(rows: list[dict], markdown: bool = False) -> str:
     return "\n".join(line.rstrip() for line in lines)
 
 
-def bench_all(quick: bool = False, declared: dict | None = None) -> dict:
+def bench_all(quick: bool = False, declared: dict | None = None, targets_only: bool = False) -> dict:
     """Every figure of the performance issue, in one table and one JSON: the
     master's overhead, each ``[analysis.bench]`` scenario's variants, the scaling
-    of the scenario marked ``scaling = true`` and the units' own benchmarks."""
+    of the scenario marked ``scaling = true`` and the units' own benchmarks
+    (``targets_only``: only what the targets table needs, the scenarios and the
+    campaign estimates)."""
     import contextlib
-    import io
-
     import datetime
+    import io
 
     declared = declared_benches() if declared is None else declared
     res = {"machine": _machine(), "quick": quick,
            "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
-    res["master"] = bench_master(20_000 if quick else 100_000)
+    if not targets_only:
+        res["master"] = bench_master(20_000 if quick else 100_000)
     res["scenarios"] = {}
     for ref, t in declared.items():
         repeat = 1 if quick else t["repeat"]
@@ -593,6 +595,10 @@ def bench_all(quick: bool = False, declared: dict | None = None) -> dict:
             res["campaigns"][ref] = campaign_estimate(
                 t["path"], c["runs"], c["workers"], c["measured_runs"],
                 stop_time=t["quick_stop_time"] if quick else None)
+    if targets_only:
+        res["targets"] = targets_table(res, declared)
+        res["load_average_end"] = os.getloadavg()[0]
+        return res
     scaling = [t["path"] for t in declared.values() if t["scaling"]]
     if scaling:
         res["scaling"] = bench_scaling(scaling[0], quick)
@@ -623,7 +629,31 @@ def _write_json(path, res: dict) -> None:
 
 def _print_all(res: dict) -> None:
     _print_machine(res["machine"])
-    ms = res["master"]
+    ms = res.get("master")
+    if ms is not None:
+        _print_master_overhead(ms)
+    print("\nreal-time factors (median):")
+    for key, r in res["scenarios"].items():
+        share = 100 * r["master_share_of_stepping"]
+        print(f"  {key:<24} RTF {r['real_time_factor']:6.2f}  ({r['sim_time_s']:.0f} s in "
+              f"{r['wall_time_s']:.1f} s; master+record {share:.1f} % of stepping)")
+        top = sorted(r["fmu_time_s"].items(), key=lambda kv: -kv[1])[:5]
+        print("    " + ", ".join(f"{n} {s:.1f} s" for n, s in top))
+    sc = res.get("scaling")
+    if sc is not None:
+        _print_scaling(sc)
+    elif ms is not None:
+        print("\nscaling: no scenario declares [analysis.bench] scaling = true")
+    for name in sorted(k for k in res if k.startswith("unit_")):
+        r = res[name]
+        print(f"\n{name}:")
+        print("  " + (r.get("printed", "").strip().replace("\n", "\n  ") or r.get("error", "")))
+    if res.get("targets"):
+        print("\ntargets ([analysis.bench.targets] of the scenarios):")
+        print("  " + format_targets(res["targets"]).replace("\n", "\n  "))
+
+
+def _print_master_overhead(ms: dict) -> None:
     print("\nmaster overhead per macro step (two C FMUs):")
     for k, v in ms["us_per_step"].items():
         print(f"  {k:<34} {v:8.2f} µs")
@@ -633,25 +663,6 @@ def _print_all(res: dict) -> None:
           f"wall, {ms['isolation_cpu_us_per_instance_step']:.2f} µs CPU")
     for k, v in ms.get("unavailable", {}).items():
         print(f"  {k}: not measured ({v}; pip install -e '.[bench]')")
-    print("\nreal-time factors (median):")
-    for key, r in res["scenarios"].items():
-        share = 100 * r["master_share_of_stepping"]
-        print(f"  {key:<24} RTF {r['real_time_factor']:6.2f}  ({r['sim_time_s']:.0f} s in "
-              f"{r['wall_time_s']:.1f} s; master+record {share:.1f} % of stepping)")
-        top = sorted(r["fmu_time_s"].items(), key=lambda kv: -kv[1])[:5]
-        print("    " + ", ".join(f"{n} {s:.1f} s" for n, s in top))
-    sc = res.get("scaling")
-    if sc is None:
-        print("\nscaling: no scenario declares [analysis.bench] scaling = true")
-    else:
-        _print_scaling(sc)
-    for name in sorted(k for k in res if k.startswith("unit_")):
-        r = res[name]
-        print(f"\n{name}:")
-        print("  " + (r.get("printed", "").strip().replace("\n", "\n  ") or r.get("error", "")))
-    if res.get("targets"):
-        print("\ntargets ([analysis.bench.targets] of the scenarios):")
-        print("  " + format_targets(res["targets"]).replace("\n", "\n  "))
 
 
 def markdown_report(res: dict) -> str:
@@ -721,7 +732,7 @@ def main(args) -> int:
     if args.what == "master":
         res = bench_master(args.steps)
     elif args.what == "all":
-        res = bench_all(quick=args.quick)
+        res = bench_all(quick=args.quick, targets_only=getattr(args, "targets_only", False))
         _print_all(res)
         if args.json:
             _write_json(args.json, res)

@@ -430,6 +430,8 @@ def build_parser():
                     metavar="INST", help="scenario: run this instance isolated (the cost of isolation)")
     be.add_argument("--json", default=None, help="also write the figures to this JSON file")
     be.add_argument("--quick", action="store_true", help="all: shorter runs (a trial, not the figures)")
+    be.add_argument("--targets-only", action="store_true",
+                    help="all: only the scenarios and campaign estimates the targets table needs")
     be.add_argument("--markdown", default=None, metavar="FILE",
                     help="all: also write the targets table, the machine and the profiles as Markdown")
     be.set_defaults(func=cmd_bench)

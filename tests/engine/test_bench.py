@@ -102,3 +102,35 @@ def test_the_targets_table_says_met_or_the_measured_reason_of_a_miss(tmp_path):
         bench._targets_settings({"rtf": 1}, variants, tmp_path / "s.toml")
     with pytest.raises(ScenarioError, match=r"master_share must be a number > 0"):
         bench._targets_settings({"master_share": "5 %"}, variants, tmp_path / "s.toml")
+
+
+def test_bench_all_targets_only_measures_what_the_table_needs(tmp_path, monkeypatch, demo_fmus,
+                                                              capsys):
+    """`bench all --quick --targets-only --markdown` on the demo: the declared
+    variants and the campaign estimate measured, the table and the profiles
+    written as Markdown."""
+    from proxops.master import bench, cli, runner
+
+    demo_fmus("decay", "2.0")
+    base = (runner.REPO_SCENARIOS / "demo.toml").read_text()
+    (tmp_path / "a.toml").write_text(base.replace('name = "demo"', 'name = "bench-a"') + """
+[analysis.bench]
+variants = { as_written = [] }
+repeat = 1
+quick_stop_time = 0.5
+
+[analysis.bench.targets]
+real_time_factor = { as_written = 1e9 }
+campaign = { runs = 10, workers = 1, minutes = 1e6, measured_runs = 2 }
+""")
+    monkeypatch.setattr(runner, "REPO_SCENARIOS", tmp_path)
+    md = tmp_path / "bench.md"
+    assert cli.main(["bench", "all", "--quick", "--targets-only", "--markdown", str(md)]) == 0
+    printed = capsys.readouterr().out
+    assert "master overhead" not in printed and "MISS" in printed
+    text = md.read_text()
+    assert "| bench-a as_written: real-time factor |" in text and "| MISS |" in text
+    assert "| bench-a: 10-run Monte Carlo, 1 local workers |" in text
+    campaign_row = next(line for line in text.splitlines() if "Monte Carlo" in line)
+    assert "| met |" in campaign_row and "scaled from runs cut at 0.5 s" not in campaign_row
+    assert "| bench-a as_written |" in text and "cores" in text.splitlines()[0]
