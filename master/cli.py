@@ -52,6 +52,9 @@ def cmd_run(args):
             from .report import postprocess as post
         except ImportError:
             post = None
+        if post is not None and args.metrics_only:
+            import functools
+            post = functools.partial(post, pictures=False)
     if args.timeout is not None and not args.timeout > 0:
         raise ProxopsError(f"--timeout must be > 0 s, got {args.timeout}")
     if args.call_timeout is not None and not args.call_timeout > 0:
@@ -326,6 +329,9 @@ def build_parser():
     r.add_argument("--out", default=None, help="output folder (default runs/<scenario>)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--no-report", action="store_true", help="skip metrics, plots and report")
+    r.add_argument("--metrics-only", action="store_true",
+                   help="metrics and requirements into summary.json, no plots, scene pictures or "
+                        "report.html (what a campaign's runs do)")
     r.add_argument("--strict", action="store_true", help="exit 1 if a requirement fails")
     r.add_argument("--isolate", action="store_true",
                    help="run in a child process: a crash inside an FMU becomes a message, a "

@@ -447,9 +447,11 @@ def _check_signal(system, inst, field_, idx, where, text, path):
                             f"not {idx + 1}", file=path, instance=inst, variable=field_)
 
 
-def postprocess(sc, out_dir: Path, summary: dict) -> dict:
+def postprocess(sc, out_dir: Path, summary: dict, pictures: bool = True) -> dict:
     """Hook for runner.run_scenario: adds metrics and requirements to the summary,
-    writes plots/ and report.html. Scenarios without these sections get nothing.
+    writes plots/ and report.html (``pictures=False``: the metrics and requirements
+    only, as a campaign's runs need them). Scenarios without these sections get
+    nothing.
 
     On a failed or shortened run, a metric needing data beyond the run's end is
     "not evaluated" (value None, with the reason in ``metrics_not_evaluated``) and
@@ -489,7 +491,7 @@ def postprocess(sc, out_dir: Path, summary: dict) -> dict:
             extra[spec["summary_key"]] = value
     requirements = check_requirements(sc.requirements, detailed, signals, span,
                                       getattr(sc, "live_verdicts", None))
-    plots = make_plots(plot_specs, signals, Path(out_dir) / "plots")
+    plots = make_plots(plot_specs, signals, Path(out_dir) / "plots") if pictures else []
     result = {"description": sc.description, **extra, "metrics": metrics,
               "requirements": requirements}
     if skipped:
@@ -497,6 +499,8 @@ def postprocess(sc, out_dir: Path, summary: dict) -> dict:
     if getattr(sc, "unavailable_consumers", None):
         result["not_available"] = {k: [f"not available ({r})" for r in v]
                                    for k, v in sc.unavailable_consumers.items()}
+    if not pictures:
+        return result
     from .report_media import build as scene_media  # images, 3-D views (docs/foxglove.md)
 
     media_html = scene_media(sc, Path(out_dir), signals)
