@@ -368,7 +368,10 @@ def execute(scenario_path: str, spec: RunSpec, timeout_s: float, stop_time=None,
     _atomic_json(out / "overrides.json", {"label": spec.label, **spec.overrides})
     # the run stops itself at the limit (MCAP and summary kept); killed 30 s later if not
     scenario_path = spec.overrides.get("scenario") or scenario_path  # an error-budget source's own
-    cmd = ["run", scenario_path, "--out", str(out), "--quiet", "--timeout", repr(float(timeout_s))]
+    # the campaign reads a run's metrics, requirements and log; its plots, scene
+    # pictures and report.html (most of a short run's wall time) are left out
+    cmd = ["run", scenario_path, "--out", str(out), "--quiet", "--metrics-only",
+           "--timeout", repr(float(timeout_s))]
     for s in spec.overrides.get("sets", []):
         cmd += ["--set", s]
     for r in spec.overrides.get("replaces", []):

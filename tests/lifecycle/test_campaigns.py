@@ -250,3 +250,17 @@ def test_a_reused_run_process_gives_sc2_leo_runs_bit_for_bit(tmp_path):
     reused, fresh, pids = _reused_against_fresh(find_scenario("sc2-leo"), tmp_path, 3, 7,
                                                 stop_time=0.5)
     assert len(set(pids)) == 1 and all(r["ok"] for r in reused) and fresh["ok"]
+
+
+def test_campaign_runs_compute_metrics_and_requirements_without_the_pictures(tmp_path, demo_fmus):
+    """`run --metrics-only` (what a campaign's runs do): the summary's metrics and
+    requirements of a full run, and neither plots/ nor report.html."""
+    demo_fmus("decay", "2.0")
+    full, lean = tmp_path / "full", tmp_path / "lean"
+    assert cli.main(["run", "demo", "--out", str(full), "--quiet"]) == 0
+    assert cli.main(["run", "demo", "--out", str(lean), "--quiet", "--metrics-only"]) == 0
+    a, b = (json.loads((d / "summary.json").read_text()) for d in (full, lean))
+    assert a["metrics"] and a["requirements"]
+    assert (a["metrics"], a["requirements"]) == (b["metrics"], b["requirements"])
+    assert (full / "report.html").is_file() and any((full / "plots").iterdir())
+    assert not (lean / "report.html").exists() and not (lean / "plots").exists()
