@@ -262,6 +262,7 @@ def bench_scenario(ref, repeat=3, stop_time=None, sets=(), replaces=(), isolated
             "real_time_factor": med(t["real_time_factor"] for t in tm),
             "init_s": med(t["init_s"] for t in tm), "stepping_s": stepping,
             "fmu_time_s": {n: med(t["fmu_time_s"][n] for t in tm) for n in names},
+            "steps": dict(tm[0].get("steps", {})),
             "master_and_recording_s": med(t["master_and_recording_s"] for t in tm),
             "master_share_of_stepping": med(t["master_and_recording_s"] / t["stepping_s"] for t in tm),
             "repeat_identical": identical,
@@ -678,7 +679,10 @@ def markdown_report(res: dict) -> str:
              "| --- | --- | --- | --- |"]
     for key, r in res["scenarios"].items():
         top = sorted(r["fmu_time_s"].items(), key=lambda kv: -kv[1])[:6]
-        shares = ", ".join(f"{n} {100 * sec / r['stepping_s']:.0f} %" for n, sec in top)
+        steps = r.get("steps", {})
+        shares = ", ".join(f"{n} {100 * sec / r['stepping_s']:.0f} %"
+                           + (f" ({1e3 * sec / steps[n]:.2f} ms/step)" if steps.get(n) else "")
+                           for n, sec in top)
         shares += f", master+record {100 * r['master_share_of_stepping']:.1f} %"
         lines.append(f"| {key} | {r['real_time_factor']:.2f} | {r['sim_time_s']:.0f} s / "
                      f"{r['wall_time_s']:.1f} s | {shares} |")
