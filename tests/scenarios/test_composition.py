@@ -39,7 +39,7 @@ def test_windows_are_events_and_timings_come_from_the_timeline():
         data = composed_with_data(SCENARIOS / name)
         assert data["system"]["timeline"]["t_grasp_s"] == t_grasp
         assert data["instance"]["guidance"]["parameters"]["t_grasp_s"] == t_grasp
-        for spec in data["metrics"] + data["plots"]:
+        for spec in data["metrics"] + data["plots"] + data["requirements"]:
             assert "window" not in spec and "at" not in spec, spec["name"]
         metrics = {m["name"]: m for m in data["metrics"]}
         assert metrics["chaser_pos_err_max_m"]["until_first"].endswith(".grip")
@@ -72,3 +72,24 @@ def test_third_scenario_is_sc2_with_the_tumble_axis_changed(axis, w):
         d["scenario"].pop("description")
         d["analysis"].pop("bench", None)
     assert new == base
+
+
+@pytest.mark.parametrize("sc", ["sc1", "sc2"])
+def test_the_actuators_take_the_spacecrafts_data_not_their_defaults(sc):
+    """Thrust, Isp, bus size and the wheels' limits are [system] data, wired into
+    the real actuators (base/nominal.toml) and the ideal thrusters (base/ideal.toml)
+    for both spacecraft: no SC relies on a unit's start values (issue 21 point 2)."""
+    nominal, ideal = {"sc1": ("sc1_geo.toml", "sc1_geo_ideal.toml"),
+                      "sc2": ("sc2_leo.toml", "sc2_leo_ideal.toml")}[sc]
+    data = composed_with_data(SCENARIOS / nominal)
+    system, inst = data["system"], data["instance"]
+    assert inst["thrusters"]["parameters"] == {"thrust_N": system["thrusters"]["thrust_N"],
+                                               "Isp_s": system["thrusters"]["Isp_s"],
+                                               "bus_size": system["chaser"]["bus_dim_m"]}
+    assert inst["wheels"]["parameters"] == {k: system["wheels"][k] for k in
+                                            ("torque_max_Nm", "momentum_max_Nms", "wheel_inertia_kgm2")}
+    bench = read(ideal)["instance"]
+    assert bench["thrusters"]["unit"] == "thrusters_ideal"
+    assert bench["thrusters"]["parameters"] == {"Isp_s": system["thrusters"]["Isp_s"],
+                                                "torque_arm_m": system["thrusters"]["torque_arm_m"]}
+    assert "parameters" not in bench["wheels"]   # the ideal wheels take no spacecraft data
