@@ -476,13 +476,17 @@ class Instance:
         self._call("ExitInitializationMode", self.fmpy.exitInitializationMode, time_s=self._start_s)
         self.state = "stepping"
 
+    def _errors_logged_since(self, since: int) -> list[str]:
+        """The Error/Fatal messages the FMU logged after message number ``since``."""
+        fresh = max(0, self.n_logged - since)
+        new = list(self.log)[-fresh:] if fresh else []
+        return [m for status, m in new if status >= 3]
+
     def raise_on_logged_error(self, call, since, time_s):
         """Some FMUs (pythonfmu units) can only *log* an Error during initialisation and
         answer OK; treat such a message (logged after message number ``since``) as the
         failed call it reports."""
-        fresh = max(0, self.n_logged - since)
-        new = list(self.log)[-fresh:] if fresh else []
-        errors = [m for status, m in new if status >= 3]
+        errors = self._errors_logged_since(since)
         if errors:
             self.state = "failed"
             raise FmuCallError(f"the FMU logged an error: {' | '.join(dict.fromkeys(errors))}",
@@ -496,9 +500,10 @@ class Instance:
         else:
             if self._do_step2 is None:
                 self._do_step2 = raw_function(self.fmpy, "fmi2DoStep")
+            since = self.n_logged
             status = self._do_step2(self.fmpy.component, t_s, h_s, 1)
             if status == 2:
-                self._discarded2(t_s)
+                self._discarded2(t_s, since)
             if status > 1:
                 self._call("fmi2DoStep", _raise, "fmi2DoStep", status, time_s=t_s)
         self.time_s = t_s + h_s
@@ -516,10 +521,15 @@ class Instance:
             raise FmuTerminated("the FMU asked to terminate the simulation; the run ends here",
                                 instance=self.name, call="fmi3DoStep", time_s=self.time_s)
 
-    def _discarded2(self, t_s):
+    def _discarded2(self, t_s, since: int):
         """fmi2DoStep returned Discard. If fmi2GetBooleanStatus(fmi2Terminated) says
         the FMU wants the simulation to end (FMI 2.0 §4.2.3), that is a clean end at
-        fmi2LastSuccessfulTime; otherwise Discard stays a failure of the step."""
+        fmi2LastSuccessfulTime; otherwise Discard stays a failure of the step. A step
+        that logged an Error (after message number ``since``) failed whatever the
+        status says: pythonfmu 0.7 answers fmi2Terminated = true after every Discard,
+        so a Python unit's failed step would otherwise end the run as if asked to."""
+        if self._errors_logged_since(since):
+            return
         try:
             terminated = self.fmpy.getBooleanStatus(3)  # fmi2Terminated
         except Exception:
