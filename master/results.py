@@ -380,23 +380,30 @@ def _comparison_section(comp, inputs):
     out = [f"## {comp.get('scenario', '')}: {comp.get('title', 'comparison')}", ""]
     for r in runs:
         out += [provenance(r.label or r.id, r), ""]
-    out += ["| metric | " + " | ".join(f"{r.label or r.id} (mean ± 1σ, max)" for r in runs) + " |",
+    out += ["| metric | " + " | ".join((r.label or r.id) + (" (mean ± 1σ, max)" if r.kind == "mc" else "")
+                                       for r in runs) + " |",
             "| --- |" + " --- |" * len(runs)]
     for m in comp.get("metrics", []):
-        cells = []
-        for r in runs:
-            st = (r.data.get("metrics", {}).get(m) if r.data else None) or {}
-            cells.append(f"{_g(st.get('mean'), 3)} ± {_g(st.get('std'))}, {_g(st.get('max'), 3)}"
-                         if st else "—")
-        out.append(f"| {m} | " + " | ".join(cells) + " |")
+        out.append(f"| {m} | " + " | ".join(_cell(r, m) for r in runs) + " |")
     out.append("| capture success | " + " | ".join(_captures(r) for r in runs) + " |")
     return out + [""]
+
+
+def _cell(inp: Input, metric: str) -> str:
+    """A run's value, or a campaign's mean ± 1σ and max."""
+    value = inp.data.get("metrics", {}).get(metric) if inp.data else None
+    if inp.kind != "mc":
+        return _g(value, 3)
+    st = value or {}
+    return f"{_g(st.get('mean'), 3)} ± {_g(st.get('std'))}, {_g(st.get('max'), 3)}" if st else "—"
 
 
 def _captures(inp: Input | None) -> str:
     """Captured runs of those run (``captured`` is 1 or 0 per run; a failed run did not capture)."""
     if inp is None or not inp.data:
         return "—"
+    if inp.kind == "ns":
+        return {True: "yes", False: "no"}.get(inp.data.get("metrics", {}).get("captured"), "—")
     stats = inp.data.get("metrics", {}).get("captured")
     ran = inp.data.get("runs", 0)
     return f"{round(stats['mean'] * stats['n']) if stats else 0} of {ran}"

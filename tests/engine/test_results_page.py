@@ -215,6 +215,17 @@ metrics = ["fuel_kg", "pos_m"]
     assert _row(page, "| fuel_kg |") == "| fuel_kg | — | 0.002 ± 1.0e-04, 0.0021 |"
     assert _row(page, "| pos_m |") == "| pos_m | 0.03 ± 0.01, 0.04 | — |"
     assert _row(page, "| capture success |") == "| capture success | 0 of 2 | 2 of 3 |"
+    # a single run's value and capture beside a campaign's
+    (campaign_outputs / "cmp.toml").write_text(CONFIG + """
+[[comparison]]
+title = "run and campaign"
+inputs = ["x-ns", "x-mc"]
+metrics = ["pos_m"]
+""")
+    page = results.write_page(campaign_outputs / "cmp.toml", root=campaign_outputs).read_text()
+    assert "| metric | x-ns | x-mc (mean ± 1σ, max) |" in page
+    assert _row(page, "| pos_m |") == "| pos_m | 0.015 | 0.03 ± 0.01, 0.04 |"
+    assert _row(page, "| capture success |") == "| capture success | — | 0 of 2 |"
     (campaign_outputs / "cmp.toml").write_text(CONFIG + """
 [[comparison]]
 inputs = ["x-mc", "x-typo"]
