@@ -38,7 +38,7 @@ _INPUT_KEYS = {"id", "scenario", "kind", "dir", "command", "runs", "label", "not
 _PAPER_KEYS = {"table", "scenario", "metric", "label", "ns_mean", "mc_mean", "mc_std", "source",
                "paper_source", "order"}
 _REASON_KEYS = {"scenario", "kind", "metric", "source", "reason"}
-_COMPARISON_KEYS = {"scenario", "title", "inputs", "metrics"}
+_COMPARISON_KEYS = {"scenario", "title", "inputs", "metrics", "note"}
 
 
 class ResultsError(ProxopsError):
@@ -386,7 +386,7 @@ def _comparison_section(comp, inputs):
     for m in comp.get("metrics", []):
         out.append(f"| {m} | " + " | ".join(_cell(r, m) for r in runs) + " |")
     out.append("| capture success | " + " | ".join(_captures(r) for r in runs) + " |")
-    return out + [""]
+    return out + ([""] + [comp["note"]] if comp.get("note") else []) + [""]
 
 
 def _cell(inp: Input, metric: str) -> str:

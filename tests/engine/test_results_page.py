@@ -221,11 +221,13 @@ metrics = ["fuel_kg", "pos_m"]
 title = "run and campaign"
 inputs = ["x-ns", "x-mc"]
 metrics = ["pos_m"]
+note = "Reading: the same."
 """)
     page = results.write_page(campaign_outputs / "cmp.toml", root=campaign_outputs).read_text()
     assert "| metric | x-ns | x-mc (mean ± 1σ, max) |" in page
     assert _row(page, "| pos_m |") == "| pos_m | 0.015 | 0.03 ± 0.01, 0.04 |"
     assert _row(page, "| capture success |") == "| capture success | — | 0 of 2 |"
+    assert "| capture success | — | 0 of 2 |\n\nReading: the same.\n" in page
     (campaign_outputs / "cmp.toml").write_text(CONFIG + """
 [[comparison]]
 inputs = ["x-mc", "x-typo"]
