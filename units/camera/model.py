@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import os
+import threading
 import time
 from dataclasses import dataclass, field, replace
 
@@ -299,7 +300,7 @@ class CameraModel:
         """Next to the frame: what the pipeline found in it (vs.annotations), for
         the log's image annotations; written as a dot-file, then renamed."""
         path = self.annotations_path(t_ns)
-        tmp = os.path.join(os.path.dirname(path), "." + os.path.basename(path))
+        tmp = _dot_file(path)
         with open(tmp, "w") as f:
             json.dump(vs.annotations(self.cfg.camera, m), f, separators=(",", ":"))
         os.replace(tmp, path)
@@ -318,7 +319,7 @@ class CameraModel:
         path = self.frame_path(t_ns)
         # write a dot-file first, then rename: the recorder (which ignores
         # dot-files) never picks up a half-written frame
-        tmp = os.path.join(os.path.dirname(path), "." + os.path.basename(path))
+        tmp = _dot_file(path)
         if data is None:
             raise OSError(f"camera {self.cfg.frame_tag}: cannot encode frame {path}")
         with open(tmp, "wb") as f:
@@ -354,6 +355,13 @@ def log_jpeg(gray: np.ndarray, read_noise_dn: float) -> bytes:
     out = io.BytesIO()
     Image.fromarray(img).save(out, "JPEG", qtables=[_LOG_QTABLE], optimize=True)
     return out.getvalue()
+
+
+def _dot_file(path: str) -> str:
+    """The dot-file a frame's file is written to before its rename (the
+    importer ignores dot-files), one per writing thread: two writers of the
+    same frame never share it."""
+    return os.path.join(os.path.dirname(path), f".{os.path.basename(path)}.{threading.get_ident()}")
 
 
 _DUE_EPS_S = 1e-9  # as LatencyQueue's: a result due at t_out (within round-off) is published there

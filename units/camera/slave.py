@@ -179,6 +179,13 @@ class CameraSlave(UnitSlave):
             cfg = camera_config(p, frame_dir=p.frame_dir, frame_tag=self.instance_name or "camera")
         except ValueError as exc:
             raise UnitError(f"bad camera parameter: {exc}") from None
+        previous = getattr(self, "model", None)
+        if previous is not None:
+            # initialisation mode re-runs setup + initial after every set (the
+            # master iterates the initial exchange): the frame the last model
+            # has in flight is waited for and dropped, not left writing the
+            # same file as the new one's
+            previous.close()
         self.model = CameraModel(cfg)
         self.camera_state = self.model.state
         self._last_capture_t = None

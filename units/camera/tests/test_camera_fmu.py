@@ -154,3 +154,33 @@ def test_scenario_parameters_reach_the_fmu(fmu):
         assert d.get("r_F_S", 3) == pytest.approx(expected["r_F_S"].tolist(), abs=1e-9)
     finally:
         d.close()
+
+
+def test_reinitialised_camera_leaves_no_frame_in_flight(unit, tmp_path):
+    """A master iterates the initial exchange: every set in initialisation mode
+    re-runs setup + initial, and with a latency beyond the step each of them
+    starts its frame in a worker. The old frame is waited for and dropped
+    (it wrote the same file as the new one: a run lost its camera at t = 0.2 s),
+    so stepping on is clean and each frame's file is there once."""
+    reference = CameraModel(cameras.sc2_body())
+    unit.set("latency", [0.25])
+    unit.set("save_frames", [True])
+    unit.set("frame_dir", [str(tmp_path)])
+    unit.slave.setupExperiment(startTime=0.0)
+    unit.slave.enterInitializationMode()
+    p = _truth_inputs(reference, 0)
+    for _ in range(4):  # set, get: what the master's initial iteration does
+        unit.set("r_T_O", p.r_T_O.tolist())
+        unit.set("q_O_T", p.q_O_T.tolist())
+        unit.set("r_B_O", p.r_B_O.tolist())
+        unit.set("q_O_B", p.q_O_B.tolist())
+        unit.get("valid")
+    unit.slave.exitInitializationMode()
+    for k, t in enumerate((0.0, 0.2, 0.4, 0.6)):
+        unit.step(t, 0.2)
+    assert unit.get("valid")[0]  # the frame of 0.2 s, published at 0.6 s
+    errors = [m for status, m in unit.messages if status >= 3]
+    assert errors == []
+    names = sorted(f.name for f in tmp_path.iterdir())
+    assert [n for n in names if n.startswith(".")] == []  # no dot-file left behind
+    assert sum(n.endswith(".jpg") for n in names) == 3  # 0, 0.2 and 0.4 s (0.6 s is taken next step)
