@@ -16,10 +16,13 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import struct
 from collections import defaultdict
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
 from .errors import ProxopsError
@@ -65,14 +68,26 @@ def locate(ref) -> RunFiles:
 def _digests(path: Path) -> dict[str, list[tuple[int, bytes]]]:
     """topic -> [(log time ns, sha256 of the payload)] in the file's order."""
     per_topic = defaultdict(list)
-    with open(path, "rb") as f:
+    with open(path, "rb") as f, _readable(path):
         for _, channel, msg in make_reader(f).iter_messages(log_time_order=False):
             per_topic[channel.topic].append((msg.log_time, hashlib.sha256(msg.data).digest()))
     return per_topic
 
 
+@contextmanager
+def _readable(path: Path):
+    """An MCAP the reader cannot finish (a run cut off before its summary) is one line."""
+    try:
+        yield
+    # OSError: a file shorter than the footer cannot be seeked from its end
+    except (McapError, EOFError, OSError, struct.error) as exc:
+        raise ProxopsError(f"{path}: not a complete MCAP file ({type(exc).__name__}: {exc}); "
+                           f"if its run was interrupted, 'proxops recover {path}' completes it "
+                           f"first") from None
+
+
 def _payload(path: Path, topic: str, index: int) -> bytes | None:
-    with open(path, "rb") as f:
+    with open(path, "rb") as f, _readable(path):
         for k, (_, _, msg) in enumerate(make_reader(f).iter_messages(topics=[topic],
                                                                       log_time_order=False)):
             if k == index:

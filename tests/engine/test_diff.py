@@ -90,3 +90,15 @@ def test_a_missing_run_is_one_line(tmp_path, capsys):
     assert main(["diff", str(tmp_path / "nope"), str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and "nope" in err and len(err.strip().splitlines()) == 1
+
+
+def test_an_unfinished_mcap_is_one_line_naming_the_file(tmp_path, demo_fmus, scenario_file,
+                                                        capsys):
+    a, b = _run_twice(tmp_path, demo_fmus, scenario_file)
+    data = (a / "run.mcap").read_bytes()
+    for cut in (len(data) // 2, len(data) - 10, 30):  # mid-chunk, in the footer, in the header
+        cut_file = tmp_path / f"cut{cut}.mcap"
+        cut_file.write_bytes(data[:cut])
+        assert main(["diff", str(cut_file), str(b / "run.mcap")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and str(cut_file) in err[0] and "not a complete MCAP" in err[0], err
