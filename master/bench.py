@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 from . import demo
+from .errors import ProxopsError
 
 
 def _machine() -> dict:
@@ -511,7 +512,7 @@ def targets_table(res: dict, declared: dict) -> list[dict]:
             r = res["scenarios"].get(f"{ref} {variant}")
             if r is None:
                 row(f"{ref} {variant}: real-time factor", "not measured", f">= {least:g}", False,
-                    "no measurement of this variant")
+                    res.get("failed", {}).get(f"{ref} {variant}", "no measurement of this variant"))
                 continue
             rtf = r["real_time_factor"]
             row(f"{ref} {variant}: real-time factor", f"{rtf:.2f}", f">= {least:g}", rtf >= least,
@@ -534,7 +535,8 @@ def targets_table(res: dict, declared: dict) -> list[dict]:
             c, m = targets["campaign"], res.get("campaigns", {}).get(ref)
             figure = f"{ref}: {c['runs']}-run Monte Carlo, {c['workers']} local workers"
             if m is None:
-                row(figure, "not measured", f"<= {c['minutes']:g} min", False, "no campaign measured")
+                row(figure, "not measured", f"<= {c['minutes']:g} min", False,
+                    res.get("failed", {}).get(f"{ref} campaign", "no campaign measured"))
             else:
                 est = m["estimate_minutes"]
                 how = (f"{m['measured_runs']} runs timed ({m['wall_time_s']:.0f} s), scaled"
@@ -587,15 +589,21 @@ def bench_all(quick: bool = False, declared: dict | None = None, targets_only: b
         repeat = 1 if quick else t["repeat"]
         stop = t["quick_stop_time"] if quick else None
         for variant, replaces in t["variants"].items():
-            res["scenarios"][f"{ref} {variant}"] = bench_scenario(t["path"], repeat, stop,
-                                                                  replaces=replaces)
+            try:
+                res["scenarios"][f"{ref} {variant}"] = bench_scenario(t["path"], repeat, stop,
+                                                                      replaces=replaces)
+            except ProxopsError as exc:  # a variant that does not run is a miss saying why
+                res.setdefault("failed", {})[f"{ref} {variant}"] = str(exc)
     res["campaigns"] = {}
     for ref, t in declared.items():
         c = t.get("targets", {}).get("campaign")
         if c is not None:
-            res["campaigns"][ref] = campaign_estimate(
-                t["path"], c["runs"], c["workers"], c["measured_runs"],
-                stop_time=t["quick_stop_time"] if quick else None)
+            try:
+                res["campaigns"][ref] = campaign_estimate(
+                    t["path"], c["runs"], c["workers"], c["measured_runs"],
+                    stop_time=t["quick_stop_time"] if quick else None)
+            except ProxopsError as exc:
+                res.setdefault("failed", {})[f"{ref} campaign"] = str(exc)
     if targets_only:
         res["targets"] = targets_table(res, declared)
         res["load_average_end"] = os.getloadavg()[0]

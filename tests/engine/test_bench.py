@@ -83,6 +83,12 @@ def test_the_targets_table_says_met_or_the_measured_reason_of_a_miss(tmp_path):
     assert miss["reason"].endswith("top of the profile: nav 60 %, plant 20 %, cam 5 %"), miss["reason"]
     assert not rows["s other: real-time factor"]["met"]
     assert rows["s other: real-time factor"]["measured"] == "not measured"
+    assert rows["s other: real-time factor"]["reason"] == "no measurement of this variant"
+    res["failed"] = {"s other": "error: the variant stopped before time zero"}  # its own reason
+    other = next(r for r in bench.targets_table(res, declared)
+                 if r["figure"] == "s other: real-time factor")
+    assert other["reason"] == "error: the variant stopped before time zero"
+    del res["failed"]
     share = rows["s vision: master + recording share of stepping"]
     assert share["measured"] == "4.0 %" and share["met"]
     mc = rows["s: 100-run Monte Carlo, 2 local workers"]
