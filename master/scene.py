@@ -180,6 +180,25 @@ class Values:
             raise ScenarioError(f"{where}: needs {size} number(s), got {value!r}")
         return arr
 
+    def optional_constant(self, value, where, size, default):
+        """As constant(), but an ``inst.param`` that the unit swapped into ``inst`` by
+        --replace does not have gives ``default``, with an info note: an optional
+        attribute of the view, as an optional port a replacement leaves out is dropped
+        (e.g. the lens distortion of an ideal camera, which has no lens)."""
+        if isinstance(value, str) and self.parameter(value) is None and self._replacement_lacks(value):
+            self.system._note(f"{where}: the unit replacing '{value.split('.')[0]}' has no "
+                              f"'{value.split('.')[1]}'; {list(default)} used")
+            return np.asarray(default, dtype=float)
+        return self.constant(value, where, size)
+
+    def _replacement_lacks(self, text):
+        if text.count(".") != 1 or self.system is None:
+            return False
+        inst, name = text.split(".")
+        node = self.system.nodes.get(inst)
+        return (node is not None and node.spec.replaced
+                and name not in node.instance.fmu.variables and not node.instance.fmu.elements(name))
+
     def source(self, value, where, size):
         """A constant array, or an Expression over outputs (evaluated each time)."""
         if isinstance(value, str) and self.parameter(value) is None:
@@ -285,7 +304,8 @@ class Scene:
             w = int(v.constant(e["width"], f"{where} width", 1)[0])
             h = int(v.constant(e["height"], f"{where} height", 1)[0])
             fov = float(v.constant(e["fov_x"], f"{where} fov_x", 1)[0])
-            dist = v.constant(e.get("distortion", [0.0] * 5), f"{where} distortion", 5)
+            dist = v.optional_constant(e.get("distortion", [0.0] * 5), f"{where} distortion", 5,
+                                       default=[0.0] * 5)
             self.pinholes.append((inst, frame, w, h, fov, dist))
             depth = float(e.get("range", 0.5))
             f, cx, cy = fg.pinhole_intrinsics(w, h, fov)

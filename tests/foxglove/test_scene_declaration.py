@@ -68,3 +68,50 @@ def test_mistakes_are_one_line_naming_the_entry(entry, message):
     with pytest.raises(ScenarioError, match=message) as err:
         Scene([entry])
     assert "\n" not in str(err.value)
+
+
+class _Fmu:
+    def __init__(self, params):
+        self.variables = {}
+        self.params = params
+
+    def elements(self, name):
+        return None
+
+
+class _Node:
+    def __init__(self, replaced, parameters):
+        from types import SimpleNamespace
+        self.spec = SimpleNamespace(parameters=parameters, map={}, replaced=replaced)
+        self.instance = SimpleNamespace(fmu=_Fmu(parameters))
+
+
+class _System:
+    def __init__(self, **nodes):
+        self.nodes, self.notes = nodes, []
+
+    def _note(self, msg):
+        self.notes.append(msg)
+
+
+_PINHOLE = {"pinhole": "cam", "parent": "C", "width": 8, "height": 6, "fov_x": 1.0,
+            "distortion": "cam.dist_coeffs"}
+
+
+def test_a_replacement_without_the_lens_parameter_gets_no_distortion_with_a_note():
+    # --replace cam=<an ideal camera>: the unit has no lens, the view is kept without one
+    system = _System(cam=_Node(replaced=True, parameters={}))
+    scene = Scene([_PINHOLE], [{"instance": "cam"}], system)
+    assert list(scene.pinholes[0][5]) == [0.0] * 5
+    assert len(system.notes) == 1 and "cam" in system.notes[0] and "dist_coeffs" in system.notes[0]
+    # the unit the scenario names keeps its lens
+    lens = [-0.08, 0.01, 0.0, 0.0, 0.0]
+    system = _System(cam=_Node(replaced=True, parameters={"dist_coeffs": lens}))
+    assert list(Scene([_PINHOLE], [{"instance": "cam"}], system).pinholes[0][5]) == lens
+
+
+def test_a_parameter_missing_from_the_scenarios_own_unit_stays_an_error():
+    system = _System(cam=_Node(replaced=False, parameters={}))
+    with pytest.raises(ScenarioError, match=r"'cam.dist_coeffs' is not a parameter"):
+        Scene([_PINHOLE], [{"instance": "cam"}], system)
+    assert system.notes == []
