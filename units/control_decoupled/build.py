@@ -47,10 +47,15 @@ def _variables():
 
 
 PHASE_VR = 1001   # the Integer phase input (the glue's, not the CasADi law's)
+TC_VALID_VR = 1002  # the Boolean fix-flag input (the glue's: nothing commanded while false)
 
 
 def _phase_description() -> str:
     return find_contract("control").port("phase").description
+
+
+def _tc_valid_description() -> str:
+    return find_contract("control").port("tc_valid").description
 
 
 def layout_header(rows) -> str:
@@ -70,7 +75,7 @@ def layout_header(rows) -> str:
               f"#define P_OFFSET {block_start['p']}", f"#define P_SIZE {law.size(law.PARAMETERS)}",
               f"#define Y_OFFSET {block_start['y']}", f"#define Y_SIZE {law.size(law.OUTPUTS)}",
               f"#define X_SIZE {law.size(law.STATE)}",
-              f"#define PHASE_VR {PHASE_VR}", ""]
+              f"#define PHASE_VR {PHASE_VR}", f"#define TC_VALID_VR {TC_VALID_VR}", ""]
     for kind, table_ in (("u", law.INPUTS), ("p", law.PARAMETERS), ("y", law.OUTPUTS),
                          ("x", law.STATE)):
         k = 0 if kind == "x" else block_start[kind]
@@ -94,6 +99,8 @@ def model_description(rows, token: str) -> str:
                                      description=desc))
     variables.append(md.Variable("phase", PHASE_VR, "Integer", "input", "discrete", start=(0,),
                                  description=_phase_description()))
+    variables.append(md.Variable("tc_valid", TC_VALID_VR, "Boolean", "input", "discrete",
+                                 start=(True,), description=_tc_valid_description()))
     # Outputs change only in doStep (no direct feedthrough); at initialisation
     # they are computed from all inputs and parameters (no dependencies list).
     outputs = [r[0] for r in rows if r[2] == "output"]

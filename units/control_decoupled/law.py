@@ -45,10 +45,11 @@ from proxops.units.common.contract import find_contract
 # Optional inputs of the control slot this law does not read: the FMU does not
 # have them (a master wires it without them). The target and grasp-point
 # estimates (the law has no stacked model) and the joint acceleration reference
-# (no feed-forward through a model).
+# (no feed-forward through a model), and the wheels' momentum (no momentum
+# management). The navigation's fix flag tc_valid it reads, in the C glue.
 IGNORED_INPUTS = ("r_T_O_est", "v_T_O_est", "q_O_T_est", "w_TO_T_est",
                   "r_G_O_est", "v_G_O_est", "q_O_G_est", "w_GO_G_est", "qdd_ref",
-                  "h_rw_C", "tc_valid")
+                  "h_rw_C")
 # (name, size, unit) — the Real inputs of the control slot it reads, in contract
 # order (the layout of the flat input vector); the Integer `phase` is the glue's
 INPUTS = [(p.name, p.size, p.unit) for p in find_contract("control").inputs

@@ -10,6 +10,7 @@ typedef struct {
     double real[N_REAL];
     double x[X_SIZE]; /* CasADi law state: the post-capture flag */
     int phase;        /* input: 0 approach (A), 1 capture, 2 post-capture (B) */
+    int tc_valid;     /* input: the navigation has a target-relative fix (true unconnected) */
     double time;
 } model_t;
 

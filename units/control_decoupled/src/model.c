@@ -2,7 +2,8 @@
  *
  * The control law itself is CasADi-generated C (decoupled_gen.c, from law.py);
  * this file keeps what the law does not: the variable buffer, the phase input
- * (the guidance's: post-capture from phase 2 on), input checks and the law's
+ * (the guidance's: post-capture from phase 2 on), the navigation's fix flag
+ * (nothing commanded without a fix), input checks and the law's
  * time. The law holds no trajectory of its own: every reference comes from
  * the guidance slot. The FMI 3.0 API, its state machine, FMU state get/set and
  * serialisation are the shared glue's.
@@ -98,6 +99,13 @@ static int check_parameters(cfmu_t *g) {
 static int compute_outputs(cfmu_t *g, double t, int quiet) {
     model_t *s = &g->m;
     if (check_inputs(g)) return 1;
+    if (!s->tc_valid) {
+        /* no target-relative fix yet: the guidance has no reference (zero
+         * quaternions) and acting on the GNSS-based estimate (metres off) would
+         * ask the thrusters for tens of N, as in the combined law */
+        memset(s->real + Y_OFFSET, 0, Y_SIZE * sizeof(double));
+        return 0;
+    }
     if (check_attitudes(g, quiet)) {
         if (!quiet) return 1;
         memset(s->real + Y_OFFSET, 0, Y_SIZE * sizeof(double)); /* nothing commanded yet */
@@ -118,6 +126,7 @@ int model_defaults(cfmu_t *g) {
         return CFMU_ERROR;
     }
     memcpy(g->m.real, START, sizeof START);
+    g->m.tc_valid = 1;   /* the contract's start: valid when unconnected */
     return CFMU_OK;
 }
 
@@ -156,6 +165,11 @@ int model_get(cfmu_t *g, unsigned vr, char kind, double *real, int *integer, siz
         *count = 1;
         return CFMU_OK;
     }
+    if (kind == 'b' && vr == TC_VALID_VR) {
+        *integer = g->m.tc_valid;
+        *count = 1;
+        return CFMU_OK;
+    }
     if (kind == 'r' && vr == 0) {  /* the independent variable */
         *real = g->m.time;
         *count = 1;
@@ -178,6 +192,11 @@ int model_get(cfmu_t *g, unsigned vr, char kind, double *real, int *integer, siz
 int model_set(cfmu_t *g, unsigned vr, char kind, const double *real, const int *integer, size_t room, size_t *count) {
     if (kind == 'i' && vr == PHASE_VR) {
         g->m.phase = *integer;
+        *count = 1;
+        return CFMU_OK;
+    }
+    if (kind == 'b' && vr == TC_VALID_VR) {
+        g->m.tc_valid = *integer != 0;
         *count = 1;
         return CFMU_OK;
     }

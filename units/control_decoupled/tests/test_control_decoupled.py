@@ -186,3 +186,27 @@ def test_fmu_state_round_trip_reproduces_the_outputs(fmu):
     assert slave.getFloat64([vr["tau_q_cmd"]], 7) == first
     assert max(abs(x) for x in first) > 0.0
     slave.freeInstance()
+
+
+def test_commands_nothing_until_the_navigation_has_a_fix(fmu):
+    # the guidance gives zero quaternions before the first target-relative fix
+    # (the cameras' latency): with tc_valid false that is no error, nothing is commanded
+    md, slave, messages = _instance(fmu)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    outputs = ["F_cmd_C", "tau_cmd_C", "tau_rw_cmd_C", "tau_q_cmd", "M_cmd_C"]
+    sizes = {"F_cmd_C": 3, "tau_cmd_C": 3, "tau_rw_cmd_C": 3, "tau_q_cmd": 7, "M_cmd_C": 3}
+    assert slave.getBoolean([vr["tc_valid"]]) == [True]   # the contract's start: valid unconnected
+    slave.enterInitializationMode()
+    slave.setFloat64([vr["q_O_C_ref"]], [0.0] * 4)
+    slave.setBoolean([vr["tc_valid"]], [False])
+    slave.exitInitializationMode()
+    for k in range(3):
+        slave.doStep(0.02 * k, 0.02)
+        for name in outputs:
+            assert slave.getFloat64([vr[name]], sizes[name]) == [0.0] * sizes[name]
+    assert not messages
+    slave.setBoolean([vr["tc_valid"]], [True])   # a fix, but still no reference: an error
+    with pytest.raises(Exception):
+        slave.doStep(0.06, 0.02)
+    assert any("q_O_C_ref" in m for m in messages)
+    slave.freeInstance()
