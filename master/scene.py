@@ -184,7 +184,7 @@ class Values:
         """As constant(), but an ``inst.param`` that the unit swapped into ``inst`` by
         --replace does not have gives ``default``, with an info note: an optional
         attribute of the view, as an optional port a replacement leaves out is dropped
-        (e.g. the lens distortion of an ideal camera, which has no lens)."""
+        (e.g. the lens distortion, which an ideal imager without a lens lacks)."""
         if isinstance(value, str) and self.parameter(value) is None and self._replacement_lacks(value):
             self.system._note(f"{where}: the unit replacing '{value.split('.')[0]}' has no "
                               f"'{value.split('.')[1]}'; {list(default)} used")
