@@ -358,42 +358,42 @@ def _bench_settings(spec, path) -> dict:
     return {"variants": variants, "repeat": int(spec.get("repeat", 3)),
             "quick_stop_time": spec.get("quick_stop_time"), "scaling": bool(spec.get("scaling")),
             "campaign": bool(spec.get("campaign")),
-            "targets": _targets_settings(spec.get("targets", {}), variants, path)}
+            "goals": _goals_settings(spec.get("goals", {}), variants, path)}
 
 
-_TARGET_KEYS = {"real_time_factor", "master_share", "campaign"}
-_CAMPAIGN_TARGET_KEYS = {"runs", "workers", "minutes", "measured_runs"}
+_GOAL_KEYS = {"real_time_factor", "master_share", "campaign"}
+_CAMPAIGN_GOAL_KEYS = {"runs", "workers", "minutes", "measured_runs"}
 
 
-def _targets_settings(targets, variants, path) -> dict:
-    """``[analysis.bench.targets]``: what `bench all` holds the measurements against
+def _goals_settings(goals, variants, path) -> dict:
+    """``[analysis.bench.goals]``: what `bench all` holds the measurements against
     (docs/master.md, Performance)."""
     from .errors import ScenarioError
 
     def bad(msg):
-        return ScenarioError(f"[analysis.bench.targets] {msg}", file=path)
+        return ScenarioError(f"[analysis.bench.goals] {msg}", file=path)
 
     def number(value, what):
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
             raise bad(f"{what} must be a number > 0, got {value!r}")
         return float(value)
 
-    if not isinstance(targets, dict):
+    if not isinstance(goals, dict):
         raise bad("must be a table")
-    unknown = sorted(set(targets) - _TARGET_KEYS)
+    unknown = sorted(set(goals) - _GOAL_KEYS)
     if unknown:
-        raise bad(f"unknown key {unknown[0]!r} (known: {', '.join(sorted(_TARGET_KEYS))})")
+        raise bad(f"unknown key {unknown[0]!r} (known: {', '.join(sorted(_GOAL_KEYS))})")
     out = {}
-    rtf = targets.get("real_time_factor", {})
+    rtf = goals.get("real_time_factor", {})
     if not isinstance(rtf, dict) or any(v not in variants for v in rtf):
         raise bad("real_time_factor must map a declared variant "
                   f"({', '.join(variants) or 'none declared'}) to its least real-time factor")
     out["real_time_factor"] = {v: number(x, f"real_time_factor.{v}") for v, x in rtf.items()}
-    if "master_share" in targets:
-        out["master_share"] = number(targets["master_share"], "master_share")
-    if "campaign" in targets:
-        c = targets["campaign"]
-        if not isinstance(c, dict) or set(c) - _CAMPAIGN_TARGET_KEYS or "minutes" not in c:
+    if "master_share" in goals:
+        out["master_share"] = number(goals["master_share"], "master_share")
+    if "campaign" in goals:
+        c = goals["campaign"]
+        if not isinstance(c, dict) or set(c) - _CAMPAIGN_GOAL_KEYS or "minutes" not in c:
             raise bad("campaign must be { runs = N, workers = K, minutes = M[, measured_runs = n] }")
         runs, workers = int(c.get("runs", 100)), int(c.get("workers", 2))
         out["campaign"] = {"runs": runs, "workers": workers, "minutes": number(c["minutes"], "campaign.minutes"),
@@ -495,20 +495,20 @@ def _top_units(r: dict, n: int = 3) -> str:
         f"{name} {100 * sec / r['stepping_s']:.0f} %" for name, sec in top)
 
 
-def targets_table(res: dict, declared: dict) -> list[dict]:
-    """Each target a scenario declares ([analysis.bench.targets]) against what
-    ``res`` (bench_all's measurements) holds: figure, measured, target, met, and
+def goals_table(res: dict, declared: dict) -> list[dict]:
+    """Each goal a scenario declares ([analysis.bench.goals]) against what
+    ``res`` (bench_all's measurements) holds: figure, measured, goal, met, and
     for a miss its measured reason. A figure that was not measured is a miss
     saying so."""
     rows = []
 
-    def row(figure, measured, target, met, reason=""):
-        rows.append({"figure": figure, "measured": measured, "target": target, "met": bool(met),
+    def row(figure, measured, goal, met, reason=""):
+        rows.append({"figure": figure, "measured": measured, "goal": goal, "met": bool(met),
                      "reason": "" if met else reason})
 
     for ref, t in declared.items():
-        targets = t.get("targets", {})
-        for variant, least in targets.get("real_time_factor", {}).items():
+        goals = t.get("goals", {})
+        for variant, least in goals.get("real_time_factor", {}).items():
             r = res["scenarios"].get(f"{ref} {variant}")
             if r is None:
                 row(f"{ref} {variant}: real-time factor", "not measured", f">= {least:g}", False,
@@ -520,8 +520,8 @@ def targets_table(res: dict, declared: dict) -> list[dict]:
                 + _top_units(r))
         first = next(iter(t["variants"]), None)
         r = res["scenarios"].get(f"{ref} {first}") if first is not None else None
-        if "master_share" in targets:
-            most = targets["master_share"]
+        if "master_share" in goals:
+            most = goals["master_share"]
             if r is None:
                 row(f"{ref}: master + recording share of stepping", "not measured",
                     f"<= {100 * most:g} %", False, "no measurement of the scenario")
@@ -531,8 +531,8 @@ def targets_table(res: dict, declared: dict) -> list[dict]:
                     f"<= {100 * most:g} %", share <= most,
                     f"master + recording {r['master_and_recording_s']:.2f} s of "
                     f"{r['stepping_s']:.1f} s stepping")
-        if "campaign" in targets:
-            c, m = targets["campaign"], res.get("campaigns", {}).get(ref)
+        if "campaign" in goals:
+            c, m = goals["campaign"], res.get("campaigns", {}).get(ref)
             figure = f"{ref}: {c['runs']}-run Monte Carlo, {c['workers']} local workers"
             if m is None:
                 row(figure, "not measured", f"<= {c['minutes']:g} min", False,
@@ -553,10 +553,10 @@ def targets_table(res: dict, declared: dict) -> list[dict]:
     return rows
 
 
-def format_targets(rows: list[dict], markdown: bool = False) -> str:
-    """The targets table as text for the terminal, or as a Markdown table."""
-    head = ("figure", "measured", "target", "met", "reason of a miss")
-    cells = [(r["figure"], r["measured"], r["target"], "met" if r["met"] else "MISS", r["reason"])
+def format_goals(rows: list[dict], markdown: bool = False) -> str:
+    """The goals table as text for the terminal, or as a Markdown table."""
+    head = ("figure", "measured", "goal", "met", "reason of a miss")
+    cells = [(r["figure"], r["measured"], r["goal"], "met" if r["met"] else "MISS", r["reason"])
              for r in rows]
     if markdown:
         lines = ["| " + " | ".join(head) + " |", "| " + " | ".join("---" for _ in head) + " |"]
@@ -569,11 +569,11 @@ def format_targets(rows: list[dict], markdown: bool = False) -> str:
     return "\n".join(line.rstrip() for line in lines)
 
 
-def bench_all(quick: bool = False, declared: dict | None = None, targets_only: bool = False) -> dict:
+def bench_all(quick: bool = False, declared: dict | None = None, goals_only: bool = False) -> dict:
     """Every figure of the performance issue, in one table and one JSON: the
     master's overhead, each ``[analysis.bench]`` scenario's variants, the scaling
     of the scenario marked ``scaling = true`` and the units' own benchmarks
-    (``targets_only``: only what the targets table needs, the scenarios and the
+    (``goals_only``: only what the goals table needs, the scenarios and the
     campaign estimates)."""
     import contextlib
     import datetime
@@ -582,7 +582,7 @@ def bench_all(quick: bool = False, declared: dict | None = None, targets_only: b
     declared = declared_benches() if declared is None else declared
     res = {"machine": _machine(), "quick": quick,
            "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
-    if not targets_only:
+    if not goals_only:
         res["master"] = bench_master(20_000 if quick else 100_000)
     res["scenarios"] = {}
     for ref, t in declared.items():
@@ -596,7 +596,7 @@ def bench_all(quick: bool = False, declared: dict | None = None, targets_only: b
                 res.setdefault("failed", {})[f"{ref} {variant}"] = str(exc)
     res["campaigns"] = {}
     for ref, t in declared.items():
-        c = t.get("targets", {}).get("campaign")
+        c = t.get("goals", {}).get("campaign")
         if c is not None:
             try:
                 res["campaigns"][ref] = campaign_estimate(
@@ -604,8 +604,8 @@ def bench_all(quick: bool = False, declared: dict | None = None, targets_only: b
                     stop_time=t["quick_stop_time"] if quick else None)
             except ProxopsError as exc:
                 res.setdefault("failed", {})[f"{ref} campaign"] = str(exc)
-    if targets_only:
-        res["targets"] = targets_table(res, declared)
+    if goals_only:
+        res["goals"] = goals_table(res, declared)
         res["load_average_end"] = os.getloadavg()[0]
         return res
     scaling = [t["path"] for t in declared.values() if t["scaling"]]
@@ -622,7 +622,7 @@ def bench_all(quick: bool = False, declared: dict | None = None, targets_only: b
             res[f"unit_{ep.name}"] = {"printed": buf.getvalue(), "value": value}
         except (Exception, SystemExit) as exc:  # a unit benchmark that cannot run here is reported
             res[f"unit_{ep.name}"] = {"error": f"{type(exc).__name__}: {exc}"}
-    res["targets"] = targets_table(res, declared)
+    res["goals"] = goals_table(res, declared)
     res["load_average_end"] = os.getloadavg()[0]
     return res
 
@@ -657,9 +657,9 @@ def _print_all(res: dict) -> None:
         r = res[name]
         print(f"\n{name}:")
         print("  " + (r.get("printed", "").strip().replace("\n", "\n  ") or r.get("error", "")))
-    if res.get("targets"):
-        print("\ntargets ([analysis.bench.targets] of the scenarios):")
-        print("  " + format_targets(res["targets"]).replace("\n", "\n  "))
+    if res.get("goals"):
+        print("\ngoals ([analysis.bench.goals] of the scenarios):")
+        print("  " + format_goals(res["goals"]).replace("\n", "\n  "))
 
 
 def _print_master_overhead(ms: dict) -> None:
@@ -675,14 +675,14 @@ def _print_master_overhead(ms: dict) -> None:
 
 
 def markdown_report(res: dict) -> str:
-    """`bench all --markdown`: the targets table, the machine, the date and each
+    """`bench all --markdown`: the goals table, the machine, the date and each
     scenario's profile, as Markdown for docs/master.md."""
     m = res["machine"]
     lines = [f"Measured {res.get('date', '?')} on {m['cpu']}, {m['cores']} cores, Python "
              f"{m['python']}; load average {m['load_average_1min']:.1f} at the start"
              + (f", {res['load_average_end']:.1f} at the end" if "load_average_end" in res else "")
              + (" (`--quick`: shortened runs)" if res.get("quick") else "") + ".", "",
-             format_targets(res.get("targets", []), markdown=True), "",
+             format_goals(res.get("goals", []), markdown=True), "",
              "| scenario | real-time factor | simulated / wall | stepping: the largest shares |",
              "| --- | --- | --- | --- |"]
     for key, r in res["scenarios"].items():
@@ -733,36 +733,33 @@ def _unit_benchmark(name, rest) -> int:
     return out if isinstance(out, int) else 0
 
 
-def _variants_from_cli(args):
-    """``bench campaign S --replace ...``: one variant with those replacements
-    instead of the scenario's declared ones."""
-    replaces = list(getattr(args, "replaces", []) or [])
-    return {"replaced": replaces} if replaces else None
-
-
-def main(args) -> int:
-    if args.what == "master":
-        res = bench_master(args.steps)
-    elif args.what == "all":
-        res = bench_all(quick=args.quick, targets_only=getattr(args, "targets_only", False))
+def main(what: str, name: str | None = None, *, runs: int = 20, steps: int = 100_000,
+         repeat: int = 3, stop_time: float | None = None, sets=(), replaces=(), isolated=(),
+         json_path=None, quick: bool = False, goals_only: bool = False, markdown=None) -> int:
+    """`proxops bench WHAT [NAME]`: run one benchmark, print it, write ``json_path``
+    (and for `all`, ``markdown``) if given. ``replaces`` for `campaign`: one
+    variant with those replacements instead of the scenario's declared ones."""
+    if what == "master":
+        res = bench_master(steps)
+    elif what == "all":
+        res = bench_all(quick=quick, goals_only=goals_only)
         _print_all(res)
-        if args.json:
-            _write_json(args.json, res)
-        if getattr(args, "markdown", None):
-            Path(args.markdown).write_text(markdown_report(res))
+        if json_path:
+            _write_json(json_path, res)
+        if markdown:
+            Path(markdown).write_text(markdown_report(res))
         return 0
-    elif args.what == "campaign":
-        res = bench_campaign(args.name, args.runs, stop_time=args.stop_time,
-                             variants=_variants_from_cli(args))
+    elif what == "campaign":
+        res = bench_campaign(name, runs, stop_time=stop_time,
+                             variants={"replaced": list(replaces)} if replaces else None)
         _print_campaign(res)
-        if args.json:
-            _write_json(args.json, res)
+        if json_path:
+            _write_json(json_path, res)
         return 0
-    elif args.what == "scenario":
-        if not args.name:
+    elif what == "scenario":
+        if not name:
             raise SystemExit("error: proxops bench scenario NAME")
-        res = bench_scenario(args.name, args.repeat, args.stop_time, args.sets, args.replaces,
-                             args.isolated)
+        res = bench_scenario(name, repeat, stop_time, list(sets), list(replaces), list(isolated))
         print(f"{res['benchmark']}: {res['sim_time_s']:.1f} s simulated, median of {res['runs']} runs")
         _print_machine(res["machine"])
         print(f"  real-time factor {res['real_time_factor']:.2f} (wall {res['wall_time_s']:.2f} s, "
@@ -771,11 +768,11 @@ def main(args) -> int:
             print(f"    {n:<16} {sec:8.2f} s  {100 * sec / res['stepping_s']:5.1f} % of stepping")
         print(f"    {'master+record':<16} {res['master_and_recording_s']:8.2f} s  "
               f"{100 * res['master_share_of_stepping']:5.1f} % of stepping")
-        if args.json:
-            _write_json(args.json, res)
+        if json_path:
+            _write_json(json_path, res)
         return 0
     else:
-        return _unit_benchmark(args.what, [])
+        return _unit_benchmark(what, [])
     print(f"{res['benchmark']}; {res['macro_steps']} macro steps")
     _print_machine(res["machine"])
     for k, v in res["us_per_step"].items():
@@ -791,6 +788,6 @@ def main(args) -> int:
           f"{res['isolation_cpu_us_per_instance_step']:.1f} µs CPU")
     for k, v in res["unavailable"].items():
         print(f"  {k}: not measured ({v})")
-    if args.json:
-        _write_json(args.json, res)
+    if json_path:
+        _write_json(json_path, res)
     return 0

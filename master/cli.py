@@ -311,12 +311,15 @@ def cmd_results(args):
 
 def cmd_diff(args):
     from .diff import main as diff_main
-    return diff_main(args)
+    return diff_main(args.a, args.b)
 
 
 def cmd_bench(args):
     from .bench import main as bench_main
-    return bench_main(args)
+    return bench_main(args.what, args.name, runs=args.runs, steps=args.steps, repeat=args.repeat,
+                      stop_time=args.stop_time, sets=args.sets, replaces=args.replaces,
+                      isolated=args.isolated, json_path=args.json, quick=args.quick,
+                      goals_only=args.goals_only, markdown=args.markdown)
 
 
 def build_parser():
@@ -436,10 +439,10 @@ def build_parser():
                     metavar="INST", help="scenario: run this instance isolated (the cost of isolation)")
     be.add_argument("--json", default=None, help="also write the figures to this JSON file")
     be.add_argument("--quick", action="store_true", help="all: shorter runs (a trial, not the figures)")
-    be.add_argument("--targets-only", action="store_true",
-                    help="all: only the scenarios and campaign estimates the targets table needs")
+    be.add_argument("--goals-only", action="store_true",
+                    help="all: only the scenarios and campaign estimates the goals table needs")
     be.add_argument("--markdown", default=None, metavar="FILE",
-                    help="all: also write the targets table, the machine and the profiles as Markdown")
+                    help="all: also write the goals table, the machine and the profiles as Markdown")
     be.set_defaults(func=cmd_bench)
     return p
 

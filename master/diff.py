@@ -182,8 +182,9 @@ def diff_runs(ref_a, ref_b) -> Difference:
     return out
 
 
-def main(args) -> int:
-    result = diff_runs(args.a, args.b)
+def main(ref_a, ref_b) -> int:
+    """`proxops diff A B`: print each difference and the verdict; 1 if they differ."""
+    result = diff_runs(ref_a, ref_b)
     for line in result.lines:
         print(line)
     verdict = "identical" if result.same else f"{len(result.lines)} difference(s)"

@@ -127,7 +127,7 @@ _IMAGE_KEYS = {"instance", "frame_id", "topic"}
 _ANALYSIS_KEYS = {"monte_carlo": {"runs", "seed", "percent_is", "dispersions", "scatter"},
                   "error_budget": {"sources"},
                   "bench": {"variants", "repeat", "quick_stop_time", "scaling", "campaign",
-                            "targets"}}
+                            "goals"}}
 _DISPERSION_KEYS = {"target", "relative", "sigma"}
 _SCATTER_KEYS = {"x", "y", "title", "xlabel", "ylabel", "x_max", "y_max"}
 _SOURCE_KEYS = {"name", "replace", "set", "description", "scenario", "extends", "baseline",

@@ -56,36 +56,36 @@ def _fake_scenario(rtf, shares, master_s, stepping_s=10.0, identical=None):
             "repeat_identical": identical}
 
 
-def test_the_targets_table_says_met_or_the_measured_reason_of_a_miss(tmp_path):
-    """`bench all`'s targets table on a fake measurement: each target against its
+def test_the_goals_table_says_met_or_the_measured_reason_of_a_miss(tmp_path):
+    """`bench all`'s goals table on a fake measurement: each goal against its
     figure, the top units of the profile as the reason of a miss."""
     from proxops.master import bench
     from proxops.master.errors import ScenarioError
 
     variants = {"vision": [], "ideal": ["cam=cam_ideal"], "other": []}
-    targets = bench._targets_settings(
+    goals = bench._goals_settings(
         {"real_time_factor": {"vision": 10, "ideal": 25, "other": 1},
          "master_share": 0.05, "campaign": {"runs": 100, "workers": 2, "minutes": 15}},
         variants, tmp_path / "s.toml")
-    assert targets["campaign"] == {"runs": 100, "workers": 2, "minutes": 15.0, "measured_runs": 4}
-    declared = {"s": {"variants": variants, "targets": targets}}
+    assert goals["campaign"] == {"runs": 100, "workers": 2, "minutes": 15.0, "measured_runs": 4}
+    declared = {"s": {"variants": variants, "goals": goals}}
     res = {"scenarios": {
         "s vision": _fake_scenario(12.5, {"nav": 0.5, "cam": 0.3, "plant": 0.1}, 0.4, identical=True),
         "s ideal": _fake_scenario(4.0, {"nav": 0.6, "cam": 0.05, "plant": 0.2}, 0.1, identical=False)},
         "campaigns": {"s": {"runs": 100, "workers": 2, "measured_runs": 4, "wall_time_s": 60.0,
                             "failed": 0, "estimate_minutes": 25.0, "scaled_from_stop_time": False,
                             "stop_time_s": None}}}
-    rows = {r["figure"]: r for r in bench.targets_table(res, declared)}
+    rows = {r["figure"]: r for r in bench.goals_table(res, declared)}
     assert rows["s vision: real-time factor"]["met"] and rows["s vision: real-time factor"]["reason"] == ""
     miss = rows["s ideal: real-time factor"]
-    assert not miss["met"] and miss["measured"] == "4.00" and miss["target"] == ">= 25"
+    assert not miss["met"] and miss["measured"] == "4.00" and miss["goal"] == ">= 25"
     # the reason is the profile, largest share first
     assert miss["reason"].endswith("top of the profile: nav 60 %, plant 20 %, cam 5 %"), miss["reason"]
     assert not rows["s other: real-time factor"]["met"]
     assert rows["s other: real-time factor"]["measured"] == "not measured"
     assert rows["s other: real-time factor"]["reason"] == "no measurement of this variant"
     res["failed"] = {"s other": "error: the variant stopped before time zero"}  # its own reason
-    other = next(r for r in bench.targets_table(res, declared)
+    other = next(r for r in bench.goals_table(res, declared)
                  if r["figure"] == "s other: real-time factor")
     assert other["reason"] == "error: the variant stopped before time zero"
     del res["failed"]
@@ -97,22 +97,22 @@ def test_the_targets_table_says_met_or_the_measured_reason_of_a_miss(tmp_path):
     assert not rows["s ideal: the same run twice"]["met"]
     # a campaign that estimates well but has a failed run is not met
     res["campaigns"]["s"].update(estimate_minutes=10.0, failed=1)
-    rows = {r["figure"]: r for r in bench.targets_table(res, declared)}
+    rows = {r["figure"]: r for r in bench.goals_table(res, declared)}
     assert not rows["s: 100-run Monte Carlo, 2 local workers"]["met"]
-    md = bench.format_targets(bench.targets_table(res, declared), markdown=True).splitlines()
-    assert md[0] == "| figure | measured | target | met | reason of a miss |"
+    md = bench.format_goals(bench.goals_table(res, declared), markdown=True).splitlines()
+    assert md[0] == "| figure | measured | goal | met | reason of a miss |"
     assert len(md) == 2 + len(rows) and sum("| MISS |" in line for line in md) == 4
     with pytest.raises(ScenarioError, match=r"real_time_factor must map a declared variant"):
-        bench._targets_settings({"real_time_factor": {"visoin": 10}}, variants, tmp_path / "s.toml")
+        bench._goals_settings({"real_time_factor": {"visoin": 10}}, variants, tmp_path / "s.toml")
     with pytest.raises(ScenarioError, match=r"unknown key 'rtf'"):
-        bench._targets_settings({"rtf": 1}, variants, tmp_path / "s.toml")
+        bench._goals_settings({"rtf": 1}, variants, tmp_path / "s.toml")
     with pytest.raises(ScenarioError, match=r"master_share must be a number > 0"):
-        bench._targets_settings({"master_share": "5 %"}, variants, tmp_path / "s.toml")
+        bench._goals_settings({"master_share": "5 %"}, variants, tmp_path / "s.toml")
 
 
-def test_bench_all_targets_only_measures_what_the_table_needs(tmp_path, monkeypatch, demo_fmus,
+def test_bench_all_goals_only_measures_what_the_table_needs(tmp_path, monkeypatch, demo_fmus,
                                                               capsys):
-    """`bench all --quick --targets-only --markdown` on the demo: the declared
+    """`bench all --quick --goals-only --markdown` on the demo: the declared
     variants and the campaign estimate measured, the table and the profiles
     written as Markdown."""
     from proxops.master import bench, cli, runner
@@ -125,13 +125,13 @@ variants = { as_written = [] }
 repeat = 1
 quick_stop_time = 0.5
 
-[analysis.bench.targets]
+[analysis.bench.goals]
 real_time_factor = { as_written = 1e9 }
 campaign = { runs = 10, workers = 1, minutes = 1e6, measured_runs = 2 }
 """)
     monkeypatch.setattr(runner, "REPO_SCENARIOS", tmp_path)
     md = tmp_path / "bench.md"
-    assert cli.main(["bench", "all", "--quick", "--targets-only", "--markdown", str(md)]) == 0
+    assert cli.main(["bench", "all", "--quick", "--goals-only", "--markdown", str(md)]) == 0
     printed = capsys.readouterr().out
     assert "master overhead" not in printed and "MISS" in printed
     text = md.read_text()
@@ -140,3 +140,49 @@ campaign = { runs = 10, workers = 1, minutes = 1e6, measured_runs = 2 }
     campaign_row = next(line for line in text.splitlines() if "Monte Carlo" in line)
     assert "| met |" in campaign_row and "scaled from runs cut at 0.5 s" not in campaign_row
     assert "| bench-a as_written |" in text and "cores" in text.splitlines()[0]
+
+
+def test_a_bench_table_under_its_old_name_is_refused_in_one_line(tmp_path):
+    """[analysis.bench.targets] was renamed [analysis.bench.goals]: a file still
+    using it stops at load with one line naming the file, the table and the key to
+    use, instead of benchmarking without its goals."""
+    from proxops.master import runner, scenario
+    from proxops.master.errors import ScenarioError
+
+    base = (runner.REPO_SCENARIOS / "demo.toml").read_text()
+    old = tmp_path / "old.toml"
+    old.write_text(base + "\n[analysis.bench]\nvariants = { as_written = [] }\n\n"
+                          "[analysis.bench.targets]\nmaster_share = 0.05\n")
+    with pytest.raises(ScenarioError) as exc:
+        scenario.load(old)
+    msg = str(exc.value)
+    assert "\n" not in msg and msg.startswith(str(old))
+    assert "unknown key 'targets' in [analysis.bench]" in msg and "goals" in msg
+    # the same file with the new name loads, its goal read
+    new = tmp_path / "new.toml"
+    new.write_text(old.read_text().replace("[analysis.bench.targets]", "[analysis.bench.goals]"))
+    from proxops.master import bench
+    settings = bench._bench_settings(scenario.load(new).extra["analysis"]["bench"], new)
+    assert settings["goals"] == {"real_time_factor": {}, "master_share": 0.05}
+
+
+def test_the_cli_hands_bench_plain_arguments(monkeypatch):
+    """cli.py unpacks the namespace; bench.main takes plain keyword arguments."""
+    from proxops.master import bench, cli
+
+    seen = {}
+
+    def fake_bench_scenario(*args):
+        seen["args"] = args
+        return {"benchmark": "x", "sim_time_s": 1.0, "runs": 1, "real_time_factor": 1.0,
+                "machine": {"cpu": "c", "cores": 1, "python": "3", "load_average_1min": 0.0},
+                "wall_time_s": 1.0, "init_s": 0.0, "fmu_time_s": {}, "stepping_s": 1.0,
+                "master_and_recording_s": 0.0, "master_share_of_stepping": 0.0}
+
+    monkeypatch.setattr(bench, "bench_scenario", fake_bench_scenario)
+    assert cli.main(["bench", "scenario", "demo", "--repeat", "2", "--stop-time", "0.5",
+                     "--set", "decay.k=0.1", "--replace", "gain=demo_decay",
+                     "--isolate-instance", "gain"]) == 0
+    assert seen["args"] == ("demo", 2, 0.5, ["decay.k=0.1"], ["gain=demo_decay"], ["gain"])
+    with pytest.raises(SystemExit, match="proxops bench scenario NAME"):
+        bench.main("scenario")
