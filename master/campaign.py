@@ -23,7 +23,7 @@ Scenario section (all optional; docs/scenario-format.md, Campaigns)::
     percent_is = "3sigma"        # how a `relative` value is read: "3sigma" or "1sigma"
 
     [[analysis.monte_carlo.dispersions]]
-    target = "body.m"           # instance.parameter, or one element "body.I[1]"
+    parameter = "body.m"        # instance.parameter, or one element "body.I[1]"
     relative = 0.05              # Gaussian, 5 % of the nominal value (3-sigma)
     # sigma = 0.01               # or an absolute 1-sigma in the parameter's unit
 
@@ -78,13 +78,14 @@ class RunSpec:
 
 
 # -- dispersions -------------------------------------------------------------
-def _nominal(sc, target: str):
+def _nominal(sc, parameter: str):
     """Nominal value of ``inst.par`` or ``inst.par[k]``: the scenario's, else the FMU's start."""
-    if "." not in target:
-        raise ScenarioError(f"dispersion target {target!r} must be instance.parameter", file=sc.path)
-    inst, ref = target.split(".", 1)
+    if "." not in parameter:
+        raise ScenarioError(f"dispersion parameter {parameter!r} must be instance.parameter",
+                            file=sc.path)
+    inst, ref = parameter.split(".", 1)
     if inst not in sc.instances:
-        raise ScenarioError(f"dispersion target {target!r}: no instance '{inst}'", file=sc.path)
+        raise ScenarioError(f"dispersion parameter {parameter!r}: no instance '{inst}'", file=sc.path)
     spec = sc.instances[inst]
     base, idx = ref, None
     if ref.endswith("]") and "[" in ref:
@@ -101,7 +102,7 @@ def _nominal(sc, target: str):
     els = fmu.elements(spec.map.get(base, base))
     fmu.close()
     if els is None or els[0].variable.causality != "parameter":
-        raise ScenarioError(f"dispersion target {target!r}: not a parameter of the FMU",
+        raise ScenarioError(f"dispersion parameter {parameter!r}: not a parameter of the FMU",
                             file=sc.path, instance=inst, variable=base)
     full = np.array([float(e.variable.start) for e in els])
     if idx is not None:
@@ -122,7 +123,7 @@ def monte_carlo_runs(sc, n_runs: int, seed: int, out: Path, sets=(), replaces=()
     mc = sc.extra.get("analysis", {}).get("monte_carlo", {})
     dispersions = mc.get("dispersions", [])
     three_sigma = mc.get("percent_is", "3sigma") == "3sigma"
-    nominal = [(d, *_nominal(sc, d["target"])) for d in dispersions]
+    nominal = [(d, *_nominal(sc, d["parameter"])) for d in dispersions]
     runs = []
     for k in range(n_runs):
         ss = np.random.SeedSequence([seed, k])

@@ -128,7 +128,7 @@ _ANALYSIS_KEYS = {"monte_carlo": {"runs", "seed", "percent_is", "dispersions", "
                   "error_budget": {"sources"},
                   "bench": {"variants", "repeat", "quick_stop_time", "scaling", "campaign",
                             "goals"}}
-_DISPERSION_KEYS = {"target", "relative", "sigma"}
+_DISPERSION_KEYS = {"parameter", "relative", "sigma"}
 _SCATTER_KEYS = {"x", "y", "title", "xlabel", "ylabel", "x_max", "y_max"}
 _SOURCE_KEYS = {"name", "replace", "set", "description", "scenario", "extends", "baseline",
                 "breakdown_of"}
@@ -259,8 +259,14 @@ def _analysis_sections(path, data):
     _check_keys(path, analysis, set(_ANALYSIS_KEYS), "[analysis]")
     for name, table in analysis.items():
         _check_keys(path, table, _ANALYSIS_KEYS[name], f"[analysis.{name}]")
-    for d in analysis.get("monte_carlo", {}).get("dispersions", []):
-        _check_keys(path, d, _DISPERSION_KEYS, "[[analysis.monte_carlo.dispersions]]")
+    for k, d in enumerate(analysis.get("monte_carlo", {}).get("dispersions", [])):
+        where = f"[[analysis.monte_carlo.dispersions]] {k + 1}"
+        _check_keys(path, d, _DISPERSION_KEYS, where)
+        _text(path, d.get("parameter"), f"{where}: parameter (\"instance.parameter\")")
+        if ("relative" in d) == ("sigma" in d):
+            raise _err(path, f"{where} ({d['parameter']}): needs exactly one of relative or sigma")
+        _number(path, d.get("relative", d.get("sigma")), f"{where} ({d['parameter']}): "
+                + ("relative" if "relative" in d else "sigma"))
     for d in analysis.get("monte_carlo", {}).get("scatter", []):
         _check_keys(path, d, _SCATTER_KEYS, "[[analysis.monte_carlo.scatter]]")
         for axis in ("x", "y"):

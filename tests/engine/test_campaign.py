@@ -17,11 +17,11 @@ runs = 4
 seed = 11
 
 [[analysis.monte_carlo.dispersions]]
-target = "decay.k"
+parameter = "decay.k"
 relative = 0.3
 
 [[analysis.monte_carlo.dispersions]]
-target = "decay.fail_at"
+parameter = "decay.fail_at"
 sigma = 1.0          # nominal -1 (never): some draws become >= 0 and that run fails
 
 [[analysis.error_budget.sources]]
@@ -101,3 +101,28 @@ def test_error_budget_table(tmp_path, campaign_scenario):
     assert table["linear_sum"]["y_final"] == pytest.approx(
         sum(abs(s["metrics"]["y_final"]["deviation"]) for s in table["sources"].values()))
     assert (out / "report.html").exists() and (out / "error_budget.csv").exists()
+
+
+@pytest.mark.parametrize("entry, said", [
+    # the key's old name: refused, the dispersion and the new key named
+    ('target = "decay.k"\nrelative = 0.3', "unknown key 'target' in "
+     "[[analysis.monte_carlo.dispersions]] 2 (known keys: parameter, relative, sigma)"),
+    ("relative = 0.3", "[[analysis.monte_carlo.dispersions]] 2: parameter"),
+    ('parameter = "decay.x0"\nrelative = 0.3\nsigma = 0.1',
+     "[[analysis.monte_carlo.dispersions]] 2 (decay.x0): needs exactly one of relative or sigma"),
+    ('parameter = "decay.x0"', "needs exactly one of relative or sigma"),
+    ('parameter = "decay.x0"\nsigma = "1 %"', "(decay.x0): sigma must be a finite number"),
+])
+def test_a_bad_dispersion_is_one_line_naming_file_and_dispersion(tmp_path, entry, said):
+    from proxops.master import scenario
+    from proxops.master.errors import ScenarioError
+
+    path = tmp_path / "d.toml"
+    # a valid first dispersion, then the bad one
+    path.write_text('[scenario]\nname = "d"\n\n[instance.decay]\nunit = "demo_decay"\n\n'
+                    '[[analysis.monte_carlo.dispersions]]\nparameter = "decay.k"\nrelative = 0.3\n\n'
+                    f'[[analysis.monte_carlo.dispersions]]\n{entry}\n')
+    with pytest.raises(ScenarioError) as exc:
+        scenario.load(path)
+    msg = str(exc.value)
+    assert "\n" not in msg and msg.startswith(f"{path}: ") and said in msg, msg

@@ -24,7 +24,7 @@ runs = 2
 seed = 5
 
 [[analysis.monte_carlo.dispersions]]
-target = "decay.k"
+parameter = "decay.k"
 relative = 0.3
 """
 

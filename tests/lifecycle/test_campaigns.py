@@ -24,7 +24,7 @@ runs = 3
 seed = 11
 
 [[analysis.monte_carlo.dispersions]]
-target = "a.k"
+parameter = "a.k"
 relative = 0.3
 """
 
