@@ -23,7 +23,7 @@ runs = 3
 seed = 5
 
 [[analysis.monte_carlo.dispersions]]
-target = "decay.k"
+parameter = "decay.k"
 relative = 0.3
 
 [[analysis.monte_carlo.scatter]]
