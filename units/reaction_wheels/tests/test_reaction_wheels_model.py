@@ -103,3 +103,25 @@ def test_bad_parameters_and_inputs_are_named():
         ReactionWheelAssembly(WheelParams(torque_max_Nm=0.0))
     with pytest.raises(ValueError, match="tau_rw_cmd_C"):
         ReactionWheelAssembly(WheelParams()).step(0.0, 0.01, [np.inf, 0.0, 0.0])
+
+
+def test_bus_torque_is_the_motor_limit_plus_the_bearing_friction():
+    """A command at the wheel limit on y_C with the wheels spinning (speeds as in
+    SC2 at its largest wheel torque, README): each motor stays within its limit,
+    and the bus gets the command plus the bearings' friction reaction, so
+    |tau_rw_C| on y_C exceeds torque_max_Nm by that friction."""
+    params = WheelParams(wheel_speed0_rad_s=(-11.0, -9.0, 14.0, 13.0))
+    unit = ReactionWheelAssembly(params)
+    tau_cmd = np.array([0.0, -params.torque_max_Nm, 0.0])
+    out = run(unit, tau_cmd, 0.3)   # 15 motor time constants: the lag has settled
+    assert np.abs(unit.motor_torque_Nm).max() <= params.torque_max_Nm
+    # independent oracle: friction on each wheel at mid-step speed, reacted on the bus
+    w_mid = 0.5 * (np.array(out[-2]["wheel_speed"]) + np.array(out[-1]["wheel_speed"]))
+    friction_on_wheels = -(params.coulomb_friction_Nm * np.sign(w_mid)
+                           + params.viscous_friction_Nms * w_mid)
+    expected = tau_cmd - unit.A @ friction_on_wheels
+    np.testing.assert_allclose(out[-1]["tau_rw_C"], expected, atol=1e-7)
+    assert abs(out[-1]["tau_rw_C"][1]) > params.torque_max_Nm + 1e-3   # 1.2 mN m over
+    bound = 4 * np.sin(params.elevation_rad) * (params.coulomb_friction_Nm
+                                                + params.viscous_friction_Nms * np.abs(w_mid).max())
+    assert abs(out[-1]["tau_rw_C"][1]) - params.torque_max_Nm <= bound
