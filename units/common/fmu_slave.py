@@ -47,7 +47,7 @@ import traceback
 import types
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, Callable, ClassVar, TypeVar
 
 import numpy as np
 from pythonfmu import Fmi2Slave
@@ -73,6 +73,8 @@ _MAX_PLANS = 256
 # up to this many Real outputs their finiteness is checked by a Python sum (see
 # _check_finite), from there on by numpy (which is then quicker)
 _SUM_CHECK_MAX_VALUES = 64
+
+_Model = TypeVar("_Model")
 
 
 class UnitError(RuntimeError):
@@ -267,6 +269,23 @@ class UnitSlave(Fmi2Slave):
 
     def info(self, msg: str):
         self.log(f"{self._who()}: {msg}", Fmi2Status.ok)
+
+    def model_from_parameters(self, make: Callable[[types.SimpleNamespace], _Model],
+                              p: types.SimpleNamespace,
+                              placeholders_left: Callable[[types.SimpleNamespace], str | None] | None = None
+                              ) -> _Model:
+        """``make(p)`` for :meth:`setup`: a ValueError it raises (its message names
+        the offending parameter) stops set-up with that one line, no traceback;
+        then ``placeholders_left(p)``, if given, is the line naming parameters
+        still at a placeholder start value, logged as a warning."""
+        try:
+            model = make(p)
+        except ValueError as exc:
+            raise UnitError(str(exc)) from None
+        unset = placeholders_left(p) if placeholders_left is not None else None
+        if unset:
+            self.warn(unset)
+        return model
 
     # ------------------------------------------------------------- machinery
     @classmethod

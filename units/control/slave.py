@@ -10,7 +10,7 @@ The references it tracks come from the guidance slot (units/guidance).
 """
 from __future__ import annotations
 
-from proxops.units.common.fmu_slave import Param, UnitError, UnitSlave
+from proxops.units.common.fmu_slave import Param, UnitSlave
 from proxops.units.common.nominal import (arm_parameters, body_parameters, chaser_from_parameters,
                                           placeholders_left, target_from_parameters)
 
@@ -87,13 +87,8 @@ class ControlSlave(UnitSlave):
     # deep-copy and pickle)
 
     def setup(self, p):
-        try:
-            self.controller = Controller(config_from_parameters(p))
-        except ValueError as exc:  # the messages name the offending parameter
-            raise UnitError(str(exc)) from None
-        unset = placeholders_left(p)
-        if unset:
-            self.warn(unset)
+        self.controller = self.model_from_parameters(
+            lambda q: Controller(config_from_parameters(q)), p, placeholders_left)
         self._warned_dt = False
 
     def initial(self, t, u):

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from proxops.units.common.fmu_slave import Param, UnitError, UnitSlave
+from proxops.units.common.fmu_slave import Param, UnitSlave
 from proxops.units.common.gnc import Estimates, InvalidEstimate
 from proxops.units.common.nominal import arm_from_parameters, arm_parameters, placeholders_left
 
@@ -71,13 +71,8 @@ class GuidanceSlave(UnitSlave):
     can_get_set_state = False
 
     def setup(self, p):
-        try:
-            self.guidance = Guidance(config_from_parameters(p))
-        except ValueError as exc:  # the messages name the offending parameter
-            raise UnitError(str(exc)) from None
-        unset = placeholders_left(p)
-        if unset:
-            self.warn(unset)
+        self.guidance = self.model_from_parameters(
+            lambda q: Guidance(config_from_parameters(q)), p, placeholders_left)
 
     def initial(self, t, u):
         # During initialisation a master may set the inputs in several rounds,
