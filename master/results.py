@@ -10,7 +10,9 @@ One TOML file (docs/results.toml) says everything the page is made of:
   13/14: NS mean, MC mean and 1-sigma per metric; Tables 10/11: the order of
   magnitude per metric and error source);
 * ``[[reasons]]``: the measured physical reason for a difference, per scenario,
-  kind, metric (and source).
+  kind, metric (and source). A reason without ``metric`` holds for every metric
+  of its kind (and source); one for an error-budget row the paper names no
+  order for is shown in that row as a note (why the row is what it is).
 
 A value is flagged "within 3x" when ours / paper is between 1/3 and 3 (for
 Tables 10/11's orders of magnitude, within 3x of the decade [10^order,
@@ -19,6 +21,11 @@ or, without one, as "MISS (no reason recorded)". An input that is missing,
 failed or smaller than planned (fewer runs, shortened runs) is named as partial
 on the page. The page is written whole and atomically; it is never edited by
 hand.
+
+Exit codes of ``proxops results`` (the page is written in each case): 0, every
+input there and every miss explained; 1, a miss without a reason; 3, no such
+miss but an input not run (its rows say "not run": nothing to compare yet). A
+results file or input that cannot be read is exit 2 (one line, no page).
 """
 from __future__ import annotations
 
@@ -184,9 +191,14 @@ class Reasons:
 
         self.unexplained = []   # (scenario, kind, metric, source) beyond 3x with no reason
 
+    def get(self, scenario, kind, metric, source=None) -> str | None:
+        """The reason for this metric, else the one for every metric of the kind/source."""
+        key = (scenario, kind, metric, source)
+        return self._by_key.get(key, self._by_key.get((scenario, kind, None, source)))
+
     def flag(self, status: str, ratio, scenario, kind, metric, source=None) -> str:
         """The verdict cell; a miss without a recorded reason is noted in ``unexplained``."""
-        reason = self._by_key.get((scenario, kind, metric, source)) if status == "miss" else None
+        reason = self.get(scenario, kind, metric, source) if status == "miss" else None
         if status == "miss" and reason is None:
             self.unexplained.append((scenario, kind, metric, source))
         return flag(status, ratio, reason)
@@ -360,7 +372,8 @@ def _eb_row(label, metric, src, row, paper_entry, reasons, scenario):
     name = src if row is None or row.get("baseline", "benchmark") == "benchmark" else \
         f"{src} (minus {row['baseline']})"
     if paper_entry is None:
-        return f"| {label} | {name} | {ours} | — | |"
+        note = reasons.get(scenario, "eb", metric, src)
+        return f"| {label} | {name} | {ours} | — | {f'note: {note}' if note else ''} |"
     order = paper_entry["order"]
     status, ratio = verdict_order(dev, order)
     return (f"| {label} | {name} | {ours} | 10^{order} ({paper_entry.get('paper_source', src)}) | "
@@ -409,10 +422,15 @@ def _captures(inp: Input | None) -> str:
     return f"{round(stats['mean'] * stats['n']) if stats else 0} of {ran}"
 
 
+def not_run(inputs: dict[str, Input]) -> list[Input]:
+    """The inputs whose output file is missing (their rows say "not run")."""
+    return [inp for inp in inputs.values() if not inp.data]
+
+
 def write_page(config: Path, out: Path | None = None, root: Path | None = None,
-               unexplained: list | None = None) -> Path:
+               unexplained: list | None = None, missing: list | None = None) -> Path:
     """Read ``config``, render the page and write it atomically; returns its path
-    (``unexplained`` as for render)."""
+    (``unexplained`` as for render; ``missing``, if given, gets the inputs not run)."""
     doc = load_config(config)
     root = root or Path.cwd()
     inputs = read_inputs(doc, config, root)
@@ -423,6 +441,8 @@ def write_page(config: Path, out: Path | None = None, root: Path | None = None,
                                    f"[[inputs]] id (known: {', '.join(inputs)})")
     page = out or root / doc.get("out", "docs/results.md")
     text = render(doc, inputs, _relative(config, root), unexplained)
+    if missing is not None:
+        missing.extend(not_run(inputs))
     tmp = page.with_name(page.name + ".tmp")
     tmp.write_text(text)
     os.replace(tmp, page)
