@@ -299,14 +299,18 @@ def cmd_eb(args):
 
 
 def cmd_results(args):
-    from .results import write_page
-    unexplained = []
-    page = write_page(Path(args.config), Path(args.out) if args.out else None, unexplained=unexplained)
+    from .results import command, write_page
+    unexplained, missing = [], []
+    page = write_page(Path(args.config), Path(args.out) if args.out else None, unexplained=unexplained,
+                      missing=missing)
     print(f"results page written: {page}")
     for scenario, kind, metric, source in unexplained:
         print(f"warning: {scenario} {kind} {metric}{f' ({source})' if source else ''}: beyond 3x of the "
               f"paper and no [[reasons]] entry in {args.config}", file=sys.stderr)
-    return 1 if unexplained else 0
+    for inp in missing:
+        print(f"warning: input {inp.id!r}: {inp.status}; to produce it: `{command(inp)}`", file=sys.stderr)
+    # results.py's docstring: 1 a miss without a reason, 3 an input not run
+    return 1 if unexplained else 3 if missing else 0
 
 
 def cmd_diff(args):
@@ -417,7 +421,8 @@ def build_parser():
     d.set_defaults(func=cmd_diff)
 
     rs = sub.add_parser("results", help="write the results page (docs/results.md) from the run "
-                                        "and campaign folders a results TOML lists")
+                                        "and campaign folders a results TOML lists (exit 1: a miss "
+                                        "with no reason; 3: an input not run)")
     rs.add_argument("config", nargs="?", default="docs/results.toml",
                     help="the results TOML: inputs, the paper's values, reasons (default %(default)s)")
     rs.add_argument("--out", default=None, help="the page (default: the TOML's out, docs/results.md)")

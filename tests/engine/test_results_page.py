@@ -235,3 +235,49 @@ inputs = ["x-mc", "x-typo"]
     with pytest.raises(results.ResultsError, match=r"cmp.toml: \[\[comparison\]\] entry 1: input 'x-typo' "
                                                    r"is not an \[\[inputs\]\] id"):
         results.write_page(campaign_outputs / "cmp.toml", root=campaign_outputs)
+
+
+def test_exit_codes_and_a_page_with_nothing_run(tmp_path, monkeypatch, capsys):
+    # no folder at all: the page is written, every input "not run", exit 3 with one line each
+    (tmp_path / "results.toml").write_text(CONFIG)
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["results", "results.toml"]) == 3
+    err = capsys.readouterr().err.splitlines()
+    assert err == ["warning: input 'x-ns': not run (summary.json missing); to produce it: "
+                   "`proxops run x --out ns`",
+                   "warning: input 'x-mc': not run (campaign.json missing); to produce it: "
+                   "`proxops mc x --runs 100 --out mc`",
+                   "warning: input 'x-eb': not run (error_budget.json missing); to produce it: "
+                   "`proxops eb x-ideal --out eb`"]
+    page = (tmp_path / "page.md").read_text()
+    assert "not run" in _row(page, "| Position error", "thrusters", "10^-3")
+    assert "**not run (campaign.json missing)**" in _row(page, "| x-mc |")
+
+
+def test_exit_0_only_when_every_input_is_there_and_every_miss_explained(campaign_outputs, monkeypatch):
+    monkeypatch.chdir(campaign_outputs)
+    config = campaign_outputs / "results.toml"
+    explained = CONFIG + ('\n[[reasons]]\nscenario = "X"\nkind = "ns"\nmetric = "att_deg"\nreason = "r1"\n'
+                          '\n[[reasons]]\nscenario = "X"\nkind = "eb"\nsource = "thrusters"\nreason = "r2"\n')
+    config.write_text(explained)
+    assert cli.main(["results", "results.toml"]) == 0
+    page = (campaign_outputs / "page.md").read_text()
+    # a reason without a metric holds for every metric of that source
+    assert "miss (×1.0e-04): r2" in _row(page, "thrusters", "-1.0e-06 (1e-6)")
+    (campaign_outputs / "ns" / "summary.json").unlink()
+    assert cli.main(["results", "results.toml"]) == 3
+
+
+def test_a_reason_for_a_row_the_paper_has_no_order_for_is_a_note(campaign_outputs):
+    _write(campaign_outputs / "eb", "error_budget.json", {
+        "benchmark": {"pos_m": 1e-4, "att_deg": 1e-3},
+        "sources": {"thrusters": {"ok": True, "baseline": "benchmark", "metrics": {
+            "pos_m": {"deviation": 4e-3}, "att_deg": {"deviation": 2e-2}}},
+                    "GNSS": {"ok": True, "baseline": "benchmark", "metrics": {
+                        "pos_m": {"deviation": 0.0}, "att_deg": {"deviation": 0.0}}}}})
+    config = campaign_outputs / "notes.toml"
+    config.write_text(CONFIG + '\n[[reasons]]\nscenario = "X"\nkind = "eb"\nsource = "GNSS"\n'
+                               'reason = "unused by construction"\n')
+    page = results.write_page(config, root=campaign_outputs).read_text()
+    assert _row(page, "| GNSS |", "0 (—)").endswith("| — | note: unused by construction |")
+    assert _row(page, "| Attitude error", "| thrusters |").endswith("| within 3× (×2) |")
