@@ -4,7 +4,8 @@ A model lists its variables once (:class:`Variable`) and its model structure by
 variable names (:class:`Unknown`); :func:`write` gives the modelDescription.xml
 text for either FMI version: FMI 2.0 ``ScalarVariable``s with 1-based indices in
 ``ModelStructure``, FMI 3.0 typed variables (``Float64``, ``Int32``,
-``Boolean``, ``String``; arrays with a ``<Dimension>``) with value references.
+``Boolean``, ``String``, ``UInt64``, ``Binary``, ``Clock``; arrays with a
+``<Dimension>``, fixed or sized by a structural parameter) with value references.
 Units get their ``<BaseUnit>`` from the SI table (:mod:`proxops.contract.si`).
 The C FMUs (plant, decoupled controller, demo and test models) and the Python
 units (``UnitSlave.model_description`` in ``units/common/fmu_slave.py``) all
@@ -18,22 +19,30 @@ from lxml import etree
 
 from proxops.contract import si
 
-_FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
+_FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String",
+              "UInt64": "UInt64", "Binary": "Binary", "Clock": "Clock"}
+_FMI3_ONLY = ("UInt64", "Binary", "Clock")
 
 
 @dataclass(frozen=True)
 class Variable:
     name: str
     vr: int
-    type: str = "Real"             # Real | Integer | Boolean | String
+    type: str = "Real"             # Real | Integer | Boolean | String; FMI 3.0 also UInt64 | Binary | Clock
     causality: str = "local"
-    variability: str = "continuous"
+    variability: str | None = "continuous"   # None: no attribute (a Clock's)
     initial: str | None = None
     unit: str | None = None
     start: tuple | None = None     # size values (None: no start attribute)
     size: int = 1                  # > 1: an FMI 3.0 array
     description: str | None = None
     derivative: str | None = None  # the name of the state this is the derivative of
+    min: float | None = None
+    max: float | None = None
+    dimension: str | None = None   # FMI 3.0: the array is sized by this structural parameter (a name)
+    clocks: tuple[str, ...] = ()   # FMI 3.0: the clocks (names) this variable is clocked by
+    interval_variability: str | None = None   # FMI 3.0 Clock: constant | fixed | tunable | changing | ...
+    interval_decimal: float | None = None     # FMI 3.0 Clock: its interval, s
 
 
 @dataclass(frozen=True)
@@ -70,12 +79,16 @@ def _unit_definitions(root, variables):
 def _variable_fmi2(parent, v: Variable, index: dict[str, int]):
     if v.size != 1:
         raise ValueError(f"variable {v.name!r}: FMI 2.0 has no arrays (give its scalars)")
+    if v.type in _FMI3_ONLY or v.dimension or v.clocks:
+        raise ValueError(f"variable {v.name!r}: FMI 2.0 has no {v.type if v.type in _FMI3_ONLY else 'structural sizes or clocks'}")
     sv = etree.SubElement(parent, "ScalarVariable", _attrs([
         ("name", v.name), ("valueReference", str(v.vr)), ("description", v.description),
         ("causality", v.causality), ("variability", v.variability), ("initial", v.initial)]))
     etree.SubElement(sv, v.type, _attrs([
         ("unit", v.unit if v.type == "Real" else None),
         ("start", _value(v, v.start[0]) if v.start is not None else None),
+        ("min", _value(v, v.min) if v.min is not None else None),
+        ("max", _value(v, v.max) if v.max is not None else None),
         ("derivative", str(index[v.derivative]) if v.derivative else None)]))
 
 
@@ -87,11 +100,18 @@ def _variable_fmi3(parent, v: Variable, vr_of: dict[str, int]):
         ("causality", v.causality), ("variability", v.variability), ("initial", v.initial),
         ("unit", v.unit if v.type == "Real" else None),
         ("start", " ".join(_value(v, x) for x in v.start) if start_attribute else None),
-        ("derivative", str(vr_of[v.derivative]) if v.derivative else None)]))
+        ("min", _value(v, v.min) if v.min is not None else None),
+        ("max", _value(v, v.max) if v.max is not None else None),
+        ("derivative", str(vr_of[v.derivative]) if v.derivative else None),
+        ("clocks", " ".join(str(vr_of[c]) for c in v.clocks) if v.clocks else None),
+        ("intervalVariability", v.interval_variability),
+        ("intervalDecimal", repr(float(v.interval_decimal)) if v.interval_decimal is not None else None)]))
     if v.type == "String" and v.start is not None:
         for x in v.start:
             etree.SubElement(el, "Start", value=_value(v, x))
-    if v.size > 1:
+    if v.dimension:
+        etree.SubElement(el, "Dimension", valueReference=str(vr_of[v.dimension]))
+    elif v.size > 1:
         etree.SubElement(el, "Dimension", start=str(v.size))
 
 
@@ -120,13 +140,16 @@ def write(fmi_version: int, *, model_name: str, token: str, variables: list[Vari
           log_categories: list[tuple[str, str]] = (), source_files: list[str] = (),
           outputs: list[Unknown] = (), derivatives: list[Unknown] = (),
           initial_unknowns: list[Unknown] = (), event_indicators: int | None = None,
+          event_indicator_unknowns: list[Unknown] = (),
           attributes: dict[str, str] | None = None,
           annotations: dict[str, list[tuple[str, dict[str, str]]]] | None = None) -> str:
     """modelDescription.xml of one FMU. ``interfaces``: ``{"CoSimulation": {attr: value}}``
     and/or ``"ModelExchange"``, in the order to write them; ``source_files`` (FMI 2.0)
     go into the CoSimulation element. ``attributes``: more attributes of the root
     (author, license, generationDateAndTime, ...); ``annotations``: per tool, the
-    elements (tag, attributes) a tool keeps in the model description."""
+    elements (tag, attributes) a tool keeps in the model description.
+    ``event_indicators``: FMI 2.0's numberOfEventIndicators; ``event_indicator_unknowns``:
+    FMI 3.0's EventIndicator elements (the variables whose sign changes are the state events)."""
     fmi2 = int(fmi_version) == 2
     root = etree.Element("fmiModelDescription", _attrs([
         ("fmiVersion", "2.0" if fmi2 else "3.0"), ("modelName", model_name),
@@ -164,7 +187,7 @@ def write(fmi_version: int, *, model_name: str, token: str, variables: list[Vari
                     _unknown(group, "Unknown", u, index, "index")
     else:
         for tag, unknowns in (("Output", outputs), ("ContinuousStateDerivative", derivatives),
-                              ("InitialUnknown", initial_unknowns)):
+                              ("InitialUnknown", initial_unknowns), ("EventIndicator", event_indicator_unknowns)):
             for u in unknowns:
                 _unknown(ms, tag, u, vr_of, "valueReference")
         _annotations(root, fmi2, annotations)

@@ -1,14 +1,16 @@
 """Small C FMUs for the standard's corners, compiled at test time by the project's
 C FMU pipeline (proxops.contract.cfmu).
 
-Two kinds, and a modelDescription written here for each:
-
-* a *model* on the project's shared FMI glue (contract/cfmu/c, the Reference-FMUs
-  pattern): a folder ``c/<name>/`` with ``config.h`` + ``model.c``, as the plant's;
-* a corner of the standard the glue does not offer (model exchange with event
-  indicators, clocks, arrays with String/Binary, a structural parameter): one C
-  source ``c/<name>.c`` writing the FMI functions by hand, plus ``c/stubs.c``
-  (weak fallbacks for the functions it does not need). Their point is that corner.
+Each is a *model* on the project's shared FMI glue (contract/cfmu/c, the
+Reference-FMUs pattern): a folder ``c/<name>/`` with ``config.h`` + ``model.c``,
+as the plant's. Their config.h switches on the corner each stands for: model
+exchange with event indicators and an event iteration (bouncing_ball), a
+structural parameter sizing arrays with String and Binary outputs (arrays3),
+Scheduled Execution with an input clock (clocks3), a step that ends the
+simulation (stair2), every FMI 2.0 scalar type (probe2). The modelDescriptions
+of the ball, the arrays and the clocks come from the project's one writer
+(proxops.contract.cfmu.model_description), the ball's for both FMI versions
+from one variable list.
 """
 from __future__ import annotations
 
@@ -17,10 +19,10 @@ import zipfile
 from pathlib import Path
 
 from proxops.contract import cfmu
+from proxops.contract.cfmu import model_description as md
 
 HERE = Path(__file__).parent
 C_DIR = HERE / "c"
-CFLAGS = ("-shared", "-fPIC", "-O1", "-std=gnu99", "-Wall", "-Wno-unused-function")
 
 
 def guid(name: str) -> str:
@@ -30,158 +32,84 @@ def guid(name: str) -> str:
 
 def build(out_dir: Path, name: str, source: str, model_description: str, fmi3: bool,
           identifier: str | None = None, defines: tuple[str, ...] = ()) -> Path:
-    """Compile ``c/<source>`` (a model folder on the glue, or a hand-written source
-    + stubs) and pack ``<out_dir>/<name>.fmu``.
+    """Compile the model ``c/<source>/`` (config.h + model.c) with the shared glue
+    and pack ``<out_dir>/<name>.fmu``, its sources shipped.
 
     ``model_description`` may contain ``{guid}`` and ``{id}``, filled here; the
     same GUID is compiled into the binary as MODEL_GUID."""
     identifier = identifier or name
     token = guid(name)
-    md = model_description.replace("{guid}", token).replace("{id}", identifier)
+    text = model_description.replace("{guid}", token).replace("{id}", identifier)
     version = 3 if fmi3 else 2
     model = C_DIR / source
-    if model.is_dir():   # config.h + model.c on the shared glue
-        sources = [model / "model.c", *cfmu.glue_sources(version)]
-        shipped = [model / "config.h", *sources, *cfmu.GLUE_HEADERS]
-        return cfmu.build_fmu(out_dir / f"{name}.fmu", md, identifier=identifier, fmi_version=version,
-                              sources=sources, include_dirs=[model, cfmu.GLUE_DIR],
-                              defines=[f'MODEL_GUID="{token}"', *defines],
-                              files={f"sources/{f.name}": f for f in shipped})
-    return cfmu.build_fmu(out_dir / f"{name}.fmu", md, identifier=identifier, fmi_version=version,
-                          sources=[model, C_DIR / "stubs.c"], cflags=CFLAGS,
-                          defines=[f'MODEL_GUID="{token}"', *(["FMI3"] if fmi3 else []), *defines],
-                          files={f"sources/{source}": model})
+    sources = [model / "model.c", *cfmu.glue_sources(version)]
+    shipped = [model / "config.h", *sources, *cfmu.GLUE_HEADERS]
+    return cfmu.build_fmu(out_dir / f"{name}.fmu", text, identifier=identifier, fmi_version=version,
+                          sources=sources, include_dirs=[model, cfmu.GLUE_DIR],
+                          defines=[f'MODEL_GUID="{token}"', *defines],
+                          files={f"sources/{f.name}": f for f in shipped})
 
 
-BALL_2 = """<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="BouncingBall" guid="{guid}"
-    generationTool="proxops tests" variableNamingConvention="structured" numberOfEventIndicators="1">
-  <ModelExchange modelIdentifier="{id}"/>
-  <UnitDefinitions>
-    <Unit name="m"><BaseUnit m="1"/></Unit>
-    <Unit name="m/s"><BaseUnit m="1" s="-1"/></Unit>
-    <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
-    <Unit name="s"><BaseUnit s="1"/></Unit>
-    <Unit name="1"><BaseUnit/></Unit>
-  </UnitDefinitions>
-  <DefaultExperiment startTime="0" stopTime="3" stepSize="0.01"/>
-  <ModelVariables>
-    <ScalarVariable name="h" valueReference="1" causality="output" variability="continuous" initial="exact">
-      <Real start="1" unit="m"/></ScalarVariable>
-    <ScalarVariable name="der(h)" valueReference="2" causality="local" variability="continuous" initial="calculated">
-      <Real derivative="1" unit="m/s"/></ScalarVariable>
-    <ScalarVariable name="v" valueReference="3" causality="output" variability="continuous" initial="exact">
-      <Real start="0" unit="m/s"/></ScalarVariable>
-    <ScalarVariable name="der(v)" valueReference="4" causality="local" variability="continuous" initial="calculated">
-      <Real derivative="3" unit="m/s2"/></ScalarVariable>
-    <ScalarVariable name="g" valueReference="5" causality="parameter" variability="fixed">
-      <Real start="9.81" unit="m/s2"/></ScalarVariable>
-    <ScalarVariable name="e" valueReference="6" causality="parameter" variability="tunable">
-      <Real start="0.7" min="0" max="1" unit="1"/></ScalarVariable>
-    <ScalarVariable name="v_min" valueReference="7" causality="local" variability="constant">
-      <Real start="0.1" unit="m/s"/></ScalarVariable>
-    <ScalarVariable name="t_kick" valueReference="8" causality="parameter" variability="fixed">
-      <Real start="-1" unit="s"/></ScalarVariable>
-    <ScalarVariable name="dv_kick" valueReference="9" causality="parameter" variability="fixed">
-      <Real start="0" unit="m/s"/></ScalarVariable>
-    <ScalarVariable name="bounces" valueReference="10" causality="output" variability="discrete" initial="exact">
-      <Integer start="0"/></ScalarVariable>
-    <ScalarVariable name="kicks" valueReference="11" causality="output" variability="discrete" initial="exact">
-      <Integer start="0"/></ScalarVariable>
-  </ModelVariables>
-  <ModelStructure>
-    <Outputs>
-      <Unknown index="1" dependencies=""/><Unknown index="3" dependencies=""/>
-      <Unknown index="10" dependencies=""/><Unknown index="11" dependencies=""/>
-    </Outputs>
-    <Derivatives>
-      <Unknown index="2" dependencies="3"/><Unknown index="4" dependencies=""/>
-    </Derivatives>
-    <InitialUnknowns>
-      <Unknown index="2" dependencies="3"/><Unknown index="4" dependencies="5"/>
-    </InitialUnknowns>
-  </ModelStructure>
-</fmiModelDescription>
-"""
+def _ball_variables(fmi3: bool) -> list[md.Variable]:
+    V = md.Variable
+    return ([V("time", 0, causality="independent", unit="s")] if fmi3 else []) + [
+        V("h", 1, causality="output", initial="exact", unit="m", start=(1,)),
+        V("der(h)", 2, unit="m/s", derivative="h", initial=None if fmi3 else "calculated"),
+        V("v", 3, causality="output", initial="exact", unit="m/s", start=(0,)),
+        V("der(v)", 4, unit="m/s2", derivative="v", initial=None if fmi3 else "calculated"),
+        V("g", 5, causality="parameter", variability="fixed", unit="m/s2", start=(9.81,)),
+        V("e", 6, causality="parameter", variability="tunable", unit="1", start=(0.7,), min=0, max=1),
+        V("v_min", 7, variability="constant", unit="m/s", start=(0.1,)),
+        V("t_kick", 8, causality="parameter", variability="fixed", unit="s", start=(-1,)),
+        V("dv_kick", 9, causality="parameter", variability="fixed", unit="m/s", start=(0,)),
+        V("bounces", 10, "Integer", "output", "discrete", initial="exact", start=(0,)),
+        V("kicks", 11, "Integer", "output", "discrete", initial="exact", start=(0,)),
+    ]
 
-BALL_3 = """<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="BouncingBall" instantiationToken="{guid}"
-    generationTool="proxops tests" variableNamingConvention="structured">
-  <ModelExchange modelIdentifier="{id}"/>
-  <UnitDefinitions>
-    <Unit name="m"><BaseUnit m="1"/></Unit>
-    <Unit name="m/s"><BaseUnit m="1" s="-1"/></Unit>
-    <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
-    <Unit name="s"><BaseUnit s="1"/></Unit>
-    <Unit name="1"><BaseUnit/></Unit>
-  </UnitDefinitions>
-  <DefaultExperiment startTime="0" stopTime="3" stepSize="0.01"/>
-  <ModelVariables>
-    <Float64 name="time" valueReference="0" causality="independent" variability="continuous" unit="s"/>
-    <Float64 name="h" valueReference="1" causality="output" variability="continuous" initial="exact" start="1" unit="m"/>
-    <Float64 name="der(h)" valueReference="2" causality="local" variability="continuous" derivative="1" unit="m/s"/>
-    <Float64 name="v" valueReference="3" causality="output" variability="continuous" initial="exact" start="0" unit="m/s"/>
-    <Float64 name="der(v)" valueReference="4" causality="local" variability="continuous" derivative="3" unit="m/s2"/>
-    <Float64 name="g" valueReference="5" causality="parameter" variability="fixed" start="9.81" unit="m/s2"/>
-    <Float64 name="e" valueReference="6" causality="parameter" variability="tunable" start="0.7" min="0" max="1" unit="1"/>
-    <Float64 name="v_min" valueReference="7" causality="local" variability="constant" start="0.1" unit="m/s"/>
-    <Float64 name="t_kick" valueReference="8" causality="parameter" variability="fixed" start="-1" unit="s"/>
-    <Float64 name="dv_kick" valueReference="9" causality="parameter" variability="fixed" start="0" unit="m/s"/>
-    <Int32 name="bounces" valueReference="10" causality="output" variability="discrete" initial="exact" start="0"/>
-    <Int32 name="kicks" valueReference="11" causality="output" variability="discrete" initial="exact" start="0"/>
-  </ModelVariables>
-  <ModelStructure>
-    <Output valueReference="1" dependencies=""/><Output valueReference="3" dependencies=""/>
-    <Output valueReference="10" dependencies=""/><Output valueReference="11" dependencies=""/>
-    <ContinuousStateDerivative valueReference="2"/><ContinuousStateDerivative valueReference="4"/>
-    <InitialUnknown valueReference="2"/><InitialUnknown valueReference="4"/>
-    <EventIndicator valueReference="1"/>
-  </ModelStructure>
-</fmiModelDescription>
-"""
+
+def ball_model_description(fmi3: bool) -> str:
+    """The BouncingBall's modelDescription, FMI 2.0 or 3.0, from one variable list."""
+    U = md.Unknown
+    return md.write(3 if fmi3 else 2, model_name="BouncingBall", token="{guid}",
+                    variables=_ball_variables(fmi3), interfaces={"ModelExchange": {"modelIdentifier": "{id}"}},
+                    generation_tool="proxops tests",
+                    default_experiment={"startTime": "0", "stopTime": "3", "stepSize": "0.01"},
+                    outputs=[U(n, ()) for n in ("h", "v", "bounces", "kicks")],
+                    derivatives=[U("der(h)", ("v",)), U("der(v)", ())],
+                    initial_unknowns=[U("der(h)", ("v",)), U("der(v)", ("g",))],
+                    event_indicators=1, event_indicator_unknowns=[U("h")])
 
 
 def bouncing_ball(out_dir: Path, fmi3: bool, zeno: bool = False) -> Path:
     """zeno: the ball never comes to rest (no v_min), so its bounces come ever closer
     in time -- a chattering event indicator."""
     name = ("BouncingBall3" if fmi3 else "BouncingBall2") + ("Zeno" if zeno else "")
-    return build(out_dir, name, "bouncing_ball.c", BALL_3 if fmi3 else BALL_2, fmi3,
+    return build(out_dir, name, "bouncing_ball", ball_model_description(fmi3), fmi3,
                  defines=("ZENO",) if zeno else ())
 
 
-ARRAYS_3 = """<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="Arrays" instantiationToken="{guid}"
-    generationTool="proxops tests" variableNamingConvention="structured">
-  <CoSimulation modelIdentifier="{id}" canHandleVariableCommunicationStepSize="true"/>
-  <UnitDefinitions><Unit name="1"><BaseUnit/></Unit></UnitDefinitions>
-  <DefaultExperiment startTime="0" stopTime="1" stepSize="0.1"/>
-  <ModelVariables>
-    <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
-    <UInt64 name="n" valueReference="1" causality="structuralParameter" variability="fixed" start="3" min="1" max="16"/>
-    <Float64 name="u" valueReference="2" causality="input" variability="continuous" start="1 2 3" unit="1">
-      <Dimension valueReference="1"/></Float64>
-    <Float64 name="y" valueReference="3" causality="output" variability="continuous" unit="1">
-      <Dimension valueReference="1"/></Float64>
-    <Float64 name="sum_u" valueReference="4" causality="output" variability="continuous" unit="1"/>
-    <String name="label" valueReference="5" causality="output" variability="discrete"/>
-    <Binary name="blob" valueReference="6" causality="output" variability="discrete"/>
-  </ModelVariables>
-  <ModelStructure>
-    <Output valueReference="3" dependencies="2"/>
-    <Output valueReference="4" dependencies="2"/>
-    <Output valueReference="5" dependencies=""/>
-    <Output valueReference="6" dependencies=""/>
-    <InitialUnknown valueReference="3" dependencies="2"/>
-    <InitialUnknown valueReference="4" dependencies="2"/>
-    <InitialUnknown valueReference="5" dependencies=""/>
-    <InitialUnknown valueReference="6" dependencies=""/>
-  </ModelStructure>
-</fmiModelDescription>
-"""
+def arrays_model_description() -> str:
+    V, U = md.Variable, md.Unknown
+    variables = [
+        V("time", 0, causality="independent"),
+        V("n", 1, "UInt64", "structuralParameter", "fixed", start=(3,), min=1, max=16),
+        V("u", 2, causality="input", unit="1", start=(1, 2, 3), dimension="n"),
+        V("y", 3, causality="output", unit="1", dimension="n"),
+        V("sum_u", 4, causality="output", unit="1"),
+        V("label", 5, "String", "output", "discrete"),
+        V("blob", 6, "Binary", "output", "discrete"),
+    ]
+    unknowns = [U("y", ("u",)), U("sum_u", ("u",)), U("label", ()), U("blob", ())]
+    return md.write(3, model_name="Arrays", token="{guid}", variables=variables,
+                    interfaces={"CoSimulation": {"modelIdentifier": "{id}",
+                                                 "canHandleVariableCommunicationStepSize": "true"}},
+                    generation_tool="proxops tests",
+                    default_experiment={"startTime": "0", "stopTime": "1", "stepSize": "0.1"},
+                    outputs=unknowns, initial_unknowns=unknowns)
 
 
 def arrays(out_dir: Path) -> Path:
-    return build(out_dir, "Arrays3", "arrays3.c", ARRAYS_3, fmi3=True)
+    return build(out_dir, "Arrays3", "arrays3", arrays_model_description(), fmi3=True)
 
 
 STAIR_2 = """<?xml version="1.0" encoding="UTF-8"?>
@@ -204,25 +132,20 @@ def stair(out_dir: Path) -> Path:
     return build(out_dir, "Stair2", "stair2", STAIR_2, fmi3=False)
 
 
-CLOCKS_3 = """<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="Clocks" instantiationToken="{guid}"
-    generationTool="proxops tests" variableNamingConvention="structured">
-  <ScheduledExecution modelIdentifier="{id}"/>
-  <ModelVariables>
-    <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
-    <Clock name="tick" valueReference="1" causality="input" intervalVariability="constant"
-        intervalDecimal="0.1"/>
-    <Int32 name="count" valueReference="2" causality="output" variability="discrete" clocks="1"/>
-  </ModelVariables>
-  <ModelStructure>
-    <Output valueReference="2"/>
-  </ModelStructure>
-</fmiModelDescription>
-"""
+def clocks_model_description() -> str:
+    V = md.Variable
+    variables = [
+        V("time", 0, causality="independent"),
+        V("tick", 1, "Clock", "input", None, interval_variability="constant", interval_decimal=0.1),
+        V("count", 2, "Integer", "output", "discrete", clocks=("tick",)),
+    ]
+    return md.write(3, model_name="Clocks", token="{guid}", variables=variables,
+                    interfaces={"ScheduledExecution": {"modelIdentifier": "{id}"}},
+                    generation_tool="proxops tests", outputs=[md.Unknown("count")])
 
 
 def clocks(out_dir: Path) -> Path:
-    return build(out_dir, "Clocks3", "clocks3.c", CLOCKS_3, fmi3=True)
+    return build(out_dir, "Clocks3", "clocks3", clocks_model_description(), fmi3=True)
 
 
 def variant(src: Path, dst: Path, edit=None, extra: dict | None = None) -> Path:

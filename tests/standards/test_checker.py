@@ -48,7 +48,7 @@ def test_scheduled_execution_refused_at_load_in_one_line(std_fmus, scenario_file
 def test_parameter_dependency_is_a_known_in_fmi3(std_fmus, tmp_path):
     """der(v) = -g: FMI 3.0 lets the dependency name the parameter g; FMI 2.0 does not."""
     ball3 = fmus.variant(std_fmus("bouncing_ball", fmi3=True), tmp_path / "b3.fmu", lambda md: md.replace(
-        '<ContinuousStateDerivative valueReference="4"/>',
+        '<ContinuousStateDerivative valueReference="4" dependencies=""/>',
         '<ContinuousStateDerivative valueReference="4" dependencies="5"/>'))
     report = check_fmu(ball3)
     assert report.passed and "MD-MS-DEPENDENCY" not in rules(report), report.findings
@@ -67,25 +67,24 @@ def test_large_step_refused_with_discard_is_not_a_warning(std_fmus):
 def test_identical_duplicate_members_are_a_warning(std_fmus, tmp_path, scenario_file):
     src = std_fmus("bouncing_ball", fmi3=False)
     import zipfile
-    source = zipfile.ZipFile(src).read("sources/bouncing_ball.c")
-    same = fmus.variant(src, tmp_path / "same.fmu", extra={"sources/bouncing_ball.c": source})
+    source = zipfile.ZipFile(src).read("sources/model.c")
+    same = fmus.variant(src, tmp_path / "same.fmu", extra={"sources/model.c": source})
     report = check_fmu(same)
     dup = [f for f in report.findings if f.rule == "ARCH-DUPLICATE"]
     assert report.passed and dup and dup[0].severity == "warning", report.findings
     path = scenario_file({"b": {"fmu": str(same), "step": 0.1}}, stop_time=0.5)
     _, result = run_scenario(path, out_dir=tmp_path / "o")  # and the master runs it
     assert result.completed, result.error
-    different = fmus.variant(src, tmp_path / "diff.fmu", extra={"sources/bouncing_ball.c": b"x"})
+    different = fmus.variant(src, tmp_path / "diff.fmu", extra={"sources/model.c": b"x"})
     assert "ARCH-DUPLICATE" in rules(check_fmu(different), "error")
 
 
 def test_undefined_display_unit_on_an_fmi3_alias_is_an_error(std_fmus, tmp_path):
     def alias(display_units):
         def edit(md):
-            md = md.replace('<Unit name="m"><BaseUnit m="1"/></Unit>',
-                            f'<Unit name="m"><BaseUnit m="1"/>{display_units}</Unit>')
-            return md.replace('initial="exact" start="1" unit="m"/>',
-                              'initial="exact" start="1" unit="m"><Alias name="h_ft" displayUnit="ft"/>'
+            md = md.replace('<BaseUnit m="1"/>', f'<BaseUnit m="1"/>{display_units}')  # unit "m" only
+            return md.replace('initial="exact" unit="m" start="1.0"/>',
+                              'initial="exact" unit="m" start="1.0"><Alias name="h_ft" displayUnit="ft"/>'
                               '</Float64>')
         return edit
     bad = fmus.variant(std_fmus("bouncing_ball", fmi3=True), tmp_path / "bad.fmu", alias(""))

@@ -1,5 +1,6 @@
-/* FMI 2.0 API of the shared glue (thin: see cfmu_glue.c): co-simulation, and
- * model exchange for a model with MODEL_NX continuous states. */
+/* FMI 2.0 API of the shared glue (thin: see cfmu_glue.c): co-simulation and/or
+ * model exchange (MODEL_INTERFACES), with event indicators and the model's event
+ * iteration when its config.h switches them on. */
 #include <stdlib.h>
 #include <string.h>
 #include "fmi2Functions.h"
@@ -39,15 +40,13 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
     (void)fmuResourceLocation; (void)visible;
     if (!functions) return NULL;
-#ifdef MODEL_NX
-    const int type_ok = fmuType == fmi2CoSimulation || fmuType == fmi2ModelExchange;
-#else
-    const int type_ok = fmuType == fmi2CoSimulation;
-#endif
+    const int type_ok = (fmuType == fmi2CoSimulation && (MODEL_INTERFACES & CFMU_CS)) ||
+                        (fmuType == fmi2ModelExchange && (MODEL_INTERFACES & CFMU_ME));
     if (!type_ok || !fmuGUID || strcmp(fmuGUID, MODEL_TOKEN) != 0) {
         if (functions->logger)
             functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError",
-                              !type_ok ? MODEL_NAME ": only co-simulation is supported"
+                              !type_ok ? (fmuType == fmi2CoSimulation ? MODEL_NAME ": co-simulation is not offered"
+                                                                      : MODEL_NAME ": model exchange is not offered")
                                        : MODEL_NAME ": GUID does not match this binary");
         return NULL;
     }
@@ -90,11 +89,8 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
     return (fmi2Status)cfmu_get(&F->g, vr, n, 'b', NULL, value, n);  /* fmi2Boolean is int */
 }
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String value[]) {
-    (void)vr; (void)value;
     CHECK_C(c);
-    if (n == 0) return fmi2OK;
-    cfmu_logf(&F->g, CFMU_ERROR, MODEL_NAME " has no String variables");
-    return fmi2Error;
+    return (fmi2Status)cfmu_get_strings(&F->g, vr, n, value);
 }
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
     CHECK_C(c);
@@ -109,11 +105,8 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
     return (fmi2Status)cfmu_set(&F->g, vr, n, 'b', NULL, value, n);
 }
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String value[]) {
-    (void)vr; (void)value;
     CHECK_C(c);
-    if (n == 0) return fmi2OK;
-    cfmu_logf(&F->g, CFMU_ERROR, MODEL_NAME " has no String variables");
-    return fmi2Error;
+    return (fmi2Status)cfmu_set_strings(&F->g, vr, n, value);
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) { CHECK_C(c); return (fmi2Status)cfmu_get_state(&F->g, s); }
@@ -183,15 +176,22 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2Stri
     (void)s; (void)value; CHECK_C(c); return fmi2Discard;
 }
 
-/* --- model exchange: for a model whose config.h defines MODEL_NX continuous states
- * (no event indicators, no discrete states) --- */
-#ifdef MODEL_NX
+/* --- model exchange: MODEL_NX continuous states, MODEL_NZ event indicators and
+ * the model's event iteration (MODEL_EVENTS; without it nothing changes at events) --- */
+#if MODEL_INTERFACES & CFMU_ME
 #define CHECK_NX(n) do { if ((n) != MODEL_NX) { cfmu_logf(&F->g, CFMU_ERROR, "%zu continuous states asked for, " MODEL_NAME " has %d", (size_t)(n), MODEL_NX); return fmi2Error; } } while (0)
 fmi2Status fmi2EnterEventMode(fmi2Component c) { CHECK_C(c); return fmi2OK; }
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
     CHECK_C(c);
-    memset(info, 0, sizeof *info);
-    return fmi2OK;
+    cfmu_event_info e;
+    int st = cfmu_event_update(&F->g, &e);
+    info->newDiscreteStatesNeeded = e.needed ? fmi2True : fmi2False;
+    info->terminateSimulation = e.terminate ? fmi2True : fmi2False;
+    info->nominalsOfContinuousStatesChanged = fmi2False;
+    info->valuesOfContinuousStatesChanged = e.values_changed ? fmi2True : fmi2False;
+    info->nextEventTimeDefined = e.next_time_defined ? fmi2True : fmi2False;
+    info->nextEventTime = e.next_time_defined ? e.next_time : 0.0;
+    return (fmi2Status)st;
 }
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) { CHECK_C(c); return fmi2OK; }
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
@@ -209,7 +209,7 @@ fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real dx[], size_t n) {
     CHECK_C(c); CHECK_NX(n); return (fmi2Status)model_derivatives(&F->g, dx);
 }
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real z[], size_t n) {
-    (void)z; CHECK_C(c); return n == 0 ? fmi2OK : fmi2Error;
+    CHECK_C(c); return (fmi2Status)cfmu_event_indicators(&F->g, z, n);
 }
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t n) {
     CHECK_C(c); CHECK_NX(n); return (fmi2Status)model_get_states(&F->g, x);

@@ -1,7 +1,8 @@
-/* FMI 3.0 co-simulation API of the shared glue (thin: see cfmu_glue.c). The
- * FMI 3 API must export every common function; the ones a co-simulation model
- * with Float64, Int32 and Boolean variables (scalars or Float64 arrays) and no
- * clocks or model exchange cannot serve return fmi3Error with a log message. */
+/* FMI 3.0 API of the shared glue (thin: see cfmu_glue.c): co-simulation, model
+ * exchange and/or scheduled execution (MODEL_INTERFACES); Float64 (scalars and
+ * arrays), Int32 and Boolean variables, and UInt64, String and Binary ones when
+ * the model's config.h switches them on. The FMI 3 API must export every
+ * function; the ones a model cannot serve return fmi3Error with a log message. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -54,17 +55,22 @@ static fmi3Instance instantiate(fmi3String instanceName, fmi3String token, fmi3B
     return f;
 }
 
+/* an interface the model does not offer: NULL, with one line */
+static fmi3Instance not_offered(fmi3InstanceEnvironment env, fmi3LogMessageCallback logMessage, const char *what) {
+    if (logMessage) {
+        char text[160];
+        snprintf(text, sizeof text, MODEL_NAME ": %s is not offered", what);
+        logMessage(env, fmi3Error, "logStatusError", text);
+    }
+    return NULL;
+}
+
 fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String token, fmi3String resourcePath,
                                           fmi3Boolean visible, fmi3Boolean loggingOn,
                                           fmi3InstanceEnvironment env, fmi3LogMessageCallback logMessage) {
     (void)resourcePath; (void)visible;
-#ifdef MODEL_NX
+    if (!(MODEL_INTERFACES & CFMU_ME)) return not_offered(env, logMessage, "model exchange");
     return instantiate(instanceName, token, loggingOn, env, logMessage);
-#else
-    (void)instanceName; (void)token; (void)loggingOn;
-    if (logMessage) logMessage(env, fmi3Error, "logStatusError", MODEL_NAME ": only co-simulation is supported");
-    return NULL;
-#endif
 }
 
 fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String token, fmi3String resourcePath,
@@ -75,6 +81,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String tok
                                          fmi3IntermediateUpdateCallback intermediateUpdate) {
     (void)resourcePath; (void)visible; (void)earlyReturnAllowed; (void)required; (void)nRequired;
     (void)intermediateUpdate;
+    if (!(MODEL_INTERFACES & CFMU_CS)) return not_offered(env, logMessage, "co-simulation");
     if (eventModeUsed) {
         if (logMessage)
             logMessage(env, fmi3Error, "logStatusError", MODEL_NAME ": event mode is not supported (hasEventMode = false)");
@@ -89,10 +96,10 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
                                                fmi3ClockUpdateCallback clockUpdate,
                                                fmi3LockPreemptionCallback lockPreemption,
                                                fmi3UnlockPreemptionCallback unlockPreemption) {
-    (void)instanceName; (void)token; (void)resourcePath; (void)visible; (void)loggingOn;
-    (void)clockUpdate; (void)lockPreemption; (void)unlockPreemption;
-    if (logMessage) logMessage(env, fmi3Error, "logStatusError", MODEL_NAME ": only co-simulation is supported");
-    return NULL;
+    /* input clocks only: no output clock to announce, no preemption (one partition at a time) */
+    (void)resourcePath; (void)visible; (void)clockUpdate; (void)lockPreemption; (void)unlockPreemption;
+    if (!(MODEL_INTERFACES & CFMU_SE)) return not_offered(env, logMessage, "scheduled execution");
+    return instantiate(instanceName, token, loggingOn, env, logMessage);
 }
 
 void fmi3FreeInstance(fmi3Instance instance) { free(instance); }
@@ -155,26 +162,41 @@ NO_VARS_GET(fmi3Int16, Int16) NO_VARS_SET(fmi3Int16, Int16)
 NO_VARS_GET(fmi3UInt16, UInt16) NO_VARS_SET(fmi3UInt16, UInt16)
 NO_VARS_GET(fmi3UInt32, UInt32) NO_VARS_SET(fmi3UInt32, UInt32)
 NO_VARS_GET(fmi3Int64, Int64) NO_VARS_SET(fmi3Int64, Int64)
-NO_VARS_GET(fmi3UInt64, UInt64) NO_VARS_SET(fmi3UInt64, UInt64)
-NO_VARS_GET(fmi3String, String) NO_VARS_SET(fmi3String, String)
 
+/* UInt64, String and Binary: scalars, through the glue's typed loops (nValues = nValueReferences) */
+#define SCALARS_ONLY(NAME) do { CHECK_I; if (n != nvr) { cfmu_logf(&F->g, CFMU_ERROR, #NAME ": scalars only (nValues = nValueReferences)"); return fmi3Error; } } while (0)
+fmi3Status fmi3GetUInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3UInt64 values[], size_t n) {
+    SCALARS_ONLY(GetUInt64);
+    return (fmi3Status)cfmu_get_uint64(&F->g, vr, nvr, (unsigned long long *)values);
+}
+fmi3Status fmi3SetUInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3UInt64 values[], size_t n) {
+    SCALARS_ONLY(SetUInt64);
+    return (fmi3Status)cfmu_set_uint64(&F->g, vr, nvr, (const unsigned long long *)values);
+}
+fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3String values[], size_t n) {
+    SCALARS_ONLY(GetString);
+    return (fmi3Status)cfmu_get_strings(&F->g, vr, nvr, values);
+}
+fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3String values[], size_t n) {
+    SCALARS_ONLY(SetString);
+    return (fmi3Status)cfmu_set_strings(&F->g, vr, nvr, values);
+}
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, size_t sizes[],
                          fmi3Binary values[], size_t n) {
-    (void)vr; (void)sizes; (void)values; (void)n; CHECK_I;
-    if (nvr == 0) return fmi3OK;
-    UNSUPPORTED("GetBinary (no such variables)");
+    SCALARS_ONLY(GetBinary);
+    return (fmi3Status)cfmu_get_binaries(&F->g, vr, nvr, sizes, values);
 }
 fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const size_t sizes[],
                          const fmi3Binary values[], size_t n) {
-    (void)vr; (void)sizes; (void)values; (void)n; CHECK_I;
-    if (nvr == 0) return fmi3OK;
-    UNSUPPORTED("SetBinary (no such variables)");
+    SCALARS_ONLY(SetBinary);
+    return (fmi3Status)cfmu_set_binaries(&F->g, vr, nvr, sizes, values);
 }
+/* clocks tick only in scheduled execution (fmi3ActivateModelPartition), never in event mode */
 fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Clock values[]) {
-    (void)vr; (void)values; CHECK_I; if (nvr == 0) return fmi3OK; UNSUPPORTED("GetClock");
+    (void)vr; (void)values; CHECK_I; if (nvr == 0) return fmi3OK; UNSUPPORTED("GetClock (no output clocks)");
 }
 fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Clock values[]) {
-    (void)vr; (void)values; CHECK_I; if (nvr == 0) return fmi3OK; UNSUPPORTED("SetClock");
+    (void)vr; (void)values; CHECK_I; if (nvr == 0) return fmi3OK; UNSUPPORTED("SetClock (input clocks tick through fmi3ActivateModelPartition)");
 }
 
 fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference vr, size_t *n) {
@@ -212,8 +234,8 @@ fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueRefere
     UNSUPPORTED("GetAdjointDerivative");
 }
 
-fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) { UNSUPPORTED("configuration mode"); }
-fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) { UNSUPPORTED("configuration mode"); }
+fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) { CHECK_I; return (fmi3Status)cfmu_enter_config(&F->g); }
+fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) { CHECK_I; return (fmi3Status)cfmu_exit_config(&F->g); }
 fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
                                   fmi3Float64 iv[], fmi3IntervalQualifier q[]) {
     (void)vr; (void)n; (void)iv; (void)q; UNSUPPORTED("clocks");
@@ -243,9 +265,9 @@ fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference 
     (void)vr; (void)n; (void)c; (void)r; UNSUPPORTED("clocks");
 }
 
-/* --- model exchange: for a model whose config.h defines MODEL_NX continuous states
- * (no event indicators, no discrete states) --- */
-#ifdef MODEL_NX
+/* --- model exchange: MODEL_NX continuous states, MODEL_NZ event indicators and
+ * the model's event iteration (MODEL_EVENTS; without it nothing changes at events) --- */
+#if MODEL_INTERFACES & CFMU_ME
 #define CHECK_NX(n) do { if ((n) != MODEL_NX) { cfmu_logf(&F->g, CFMU_ERROR, "%zu continuous states asked for, " MODEL_NAME " has %d", (size_t)(n), MODEL_NX); return fmi3Error; } } while (0)
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) { CHECK_I; return fmi3OK; }
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) { CHECK_I; return fmi3OK; }
@@ -253,9 +275,15 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *needed, 
                                     fmi3Boolean *nominalsChanged, fmi3Boolean *valuesChanged,
                                     fmi3Boolean *nextEventDefined, fmi3Float64 *nextEventTime) {
     CHECK_I;
-    *needed = *terminate = *nominalsChanged = *valuesChanged = *nextEventDefined = fmi3False;
-    *nextEventTime = 0.0;
-    return fmi3OK;
+    cfmu_event_info e;
+    int st = cfmu_event_update(&F->g, &e);
+    *needed = e.needed ? fmi3True : fmi3False;
+    *terminate = e.terminate ? fmi3True : fmi3False;
+    *nominalsChanged = fmi3False;
+    *valuesChanged = e.values_changed ? fmi3True : fmi3False;
+    *nextEventDefined = e.next_time_defined ? fmi3True : fmi3False;
+    *nextEventTime = e.next_time_defined ? e.next_time : 0.0;
+    return (fmi3Status)st;
 }
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) { CHECK_I; return fmi3OK; }
 fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
@@ -273,7 +301,7 @@ fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 
     CHECK_I; CHECK_NX(n); return (fmi3Status)model_derivatives(&F->g, d);
 }
 fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 e[], size_t n) {
-    (void)e; CHECK_I; return n == 0 ? fmi3OK : fmi3Error;
+    CHECK_I; return (fmi3Status)cfmu_event_indicators(&F->g, e, n);
 }
 fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t n) {
     CHECK_I; CHECK_NX(n); return (fmi3Status)model_get_states(&F->g, x);
@@ -281,7 +309,7 @@ fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t n) {
     CHECK_I; CHECK_NX(n); for (size_t k = 0; k < n; k++) x[k] = 1.0; return fmi3OK;
 }
-fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *n) { CHECK_I; *n = 0; return fmi3OK; }
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *n) { CHECK_I; *n = MODEL_NZ; return fmi3OK; }
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *n) { CHECK_I; *n = MODEL_NX; return fmi3OK; }
 #else
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) { UNSUPPORTED("event mode"); }
@@ -324,5 +352,5 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Float64 h, fmi3B
     return s;
 }
 fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference clock, fmi3Float64 t) {
-    (void)clock; (void)t; UNSUPPORTED("scheduled execution");
+    CHECK_I; return (fmi3Status)cfmu_activate(&F->g, clock, t);
 }

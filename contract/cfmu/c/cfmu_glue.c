@@ -76,7 +76,13 @@ int cfmu_do_step(cfmu_t *g, double t, double h) {
         cfmu_logf(g, CFMU_ERROR, "communication step size must be > 0 (got %g s)", h);
         return CFMU_ERROR;
     }
+#if MODEL_INTERFACES & CFMU_CS
     return model_step(g, t, h);
+#else
+    (void)t;
+    cfmu_logf(g, CFMU_ERROR, MODEL_NAME " offers no co-simulation");
+    return CFMU_ERROR;
+#endif
 }
 
 int cfmu_terminate(cfmu_t *g) {
@@ -126,14 +132,175 @@ int cfmu_get(cfmu_t *g, const unsigned *vr, size_t nvr, char kind, double *real,
     return access_values(g, vr, nvr, kind, real, integer, NULL, NULL, n, 0);
 }
 
-int cfmu_set(cfmu_t *g, const unsigned *vr, size_t nvr, char kind, const double *real, const int *integer, size_t n) {
+/* the typed scalars: one value per value reference, through the model's hook
+ * for that type; a type the model's config.h does not switch on has no variables */
+#if defined(__GNUC__)
+__attribute__((unused))   /* a model with every optional type never calls it */
+#endif
+static int no_variables(cfmu_t *g, const char *type, size_t nvr) {
+    if (nvr == 0) return CFMU_OK;
+    cfmu_logf(g, CFMU_ERROR, MODEL_NAME " has no %s variables", type);
+    return CFMU_ERROR;
+}
+
+static int before_set(cfmu_t *g) {
     if (g->mode == MODE_TERMINATED) {
         cfmu_logf(g, CFMU_ERROR, "set after Terminate");
         return CFMU_ERROR;
     }
-    int st = access_values(g, vr, nvr, kind, NULL, NULL, real, integer, n, 1);
     g->outputs_dirty = 1;
+    return CFMU_OK;
+}
+
+int cfmu_set(cfmu_t *g, const unsigned *vr, size_t nvr, char kind, const double *real, const int *integer, size_t n) {
+    int st = before_set(g);
+    if (st >= CFMU_ERROR) return st;
+    return access_values(g, vr, nvr, kind, NULL, NULL, real, integer, n, 1);
+}
+
+#define EACH_SCALAR(call)                                          \
+    for (size_t i = 0; i < nvr; i++) {                             \
+        int st_ = (call);                                          \
+        if (st_ >= CFMU_ERROR) return st_;                         \
+    }                                                              \
+    return CFMU_OK
+
+int cfmu_get_strings(cfmu_t *g, const unsigned *vr, size_t nvr, const char **values) {
+#ifdef MODEL_STRINGS
+    int st = init_mode_outputs(g);
+    if (st >= CFMU_ERROR) return st;
+    EACH_SCALAR(model_get_string(g, vr[i], &values[i]));
+#else
+    (void)vr; (void)values;
+    return no_variables(g, "String", nvr);
+#endif
+}
+
+int cfmu_set_strings(cfmu_t *g, const unsigned *vr, size_t nvr, const char *const *values) {
+#ifdef MODEL_STRINGS
+    int st = before_set(g);
+    if (st >= CFMU_ERROR) return st;
+    EACH_SCALAR(model_set_string(g, vr[i], values[i] ? values[i] : ""));
+#else
+    (void)vr; (void)values;
+    return no_variables(g, "String", nvr);
+#endif
+}
+
+int cfmu_get_binaries(cfmu_t *g, const unsigned *vr, size_t nvr, size_t *sizes, const unsigned char **values) {
+#ifdef MODEL_BINARIES
+    int st = init_mode_outputs(g);
+    if (st >= CFMU_ERROR) return st;
+    EACH_SCALAR(model_get_binary(g, vr[i], &values[i], &sizes[i]));
+#else
+    (void)vr; (void)sizes; (void)values;
+    return no_variables(g, "Binary", nvr);
+#endif
+}
+
+int cfmu_set_binaries(cfmu_t *g, const unsigned *vr, size_t nvr, const size_t *sizes, const unsigned char *const *values) {
+#ifdef MODEL_BINARIES
+    int st = before_set(g);
+    if (st >= CFMU_ERROR) return st;
+    EACH_SCALAR(model_set_binary(g, vr[i], values[i], sizes[i]));
+#else
+    (void)vr; (void)sizes; (void)values;
+    return no_variables(g, "Binary", nvr);
+#endif
+}
+
+int cfmu_get_uint64(cfmu_t *g, const unsigned *vr, size_t nvr, unsigned long long *values) {
+#ifdef MODEL_UINT64
+    int st = init_mode_outputs(g);
+    if (st >= CFMU_ERROR) return st;
+    EACH_SCALAR(model_get_uint64(g, vr[i], &values[i]));
+#else
+    (void)vr; (void)values;
+    return no_variables(g, "UInt64", nvr);
+#endif
+}
+
+int cfmu_set_uint64(cfmu_t *g, const unsigned *vr, size_t nvr, const unsigned long long *values) {
+#ifdef MODEL_UINT64
+    int st = before_set(g);
+    if (st >= CFMU_ERROR) return st;
+    EACH_SCALAR(model_set_uint64(g, vr[i], values[i]));
+#else
+    (void)vr; (void)values;
+    return no_variables(g, "UInt64", nvr);
+#endif
+}
+
+/* FMI 3.0 configuration mode, entered from the instantiated state: structural
+ * parameters are set there, before initialisation */
+int cfmu_enter_config(cfmu_t *g) {
+#ifdef MODEL_STRUCTURAL
+    if (g->mode != MODE_INSTANTIATED) {
+        cfmu_logf(g, CFMU_ERROR, "EnterConfigurationMode called outside the instantiated state");
+        return CFMU_ERROR;
+    }
+    g->mode = MODE_CONFIG;
+    return CFMU_OK;
+#else
+    cfmu_logf(g, CFMU_ERROR, "configuration mode: " MODEL_NAME " has no structural parameters");
+    return CFMU_ERROR;
+#endif
+}
+
+int cfmu_exit_config(cfmu_t *g) {
+    if (g->mode != MODE_CONFIG) {
+        cfmu_logf(g, CFMU_ERROR, "ExitConfigurationMode called outside configuration mode");
+        return CFMU_ERROR;
+    }
+    g->mode = MODE_INSTANTIATED;
+    g->outputs_dirty = 1;
+    return CFMU_OK;
+}
+
+static int steppable(cfmu_t *g, const char *what) {
+    if (g->mode == MODE_STEP && !g->failed) return 1;
+    cfmu_logf(g, CFMU_ERROR, "%s called %s", what, g->failed ? "after an error" : "before initialisation ended");
+    return 0;
+}
+
+/* one pass of the event iteration; without discrete states nothing changes */
+int cfmu_event_update(cfmu_t *g, cfmu_event_info *info) {
+    memset(info, 0, sizeof *info);
+#ifdef MODEL_EVENTS
+    if (!steppable(g, "the event update")) return CFMU_ERROR;
+    int st = model_event_update(g, info);
+    if (info->terminate) g->terminating = 1;
     return st;
+#else
+    (void)g; (void)steppable;
+    return CFMU_OK;
+#endif
+}
+
+int cfmu_event_indicators(cfmu_t *g, double *z, size_t n) {
+    if (n != (size_t)MODEL_NZ) {
+        cfmu_logf(g, CFMU_ERROR, "%zu event indicators asked for, " MODEL_NAME " has %d", n, MODEL_NZ);
+        return CFMU_ERROR;
+    }
+#if MODEL_NZ > 0
+    return model_event_indicators(g, z);
+#else
+    (void)z;
+    return CFMU_OK;
+#endif
+}
+
+int cfmu_activate(cfmu_t *g, unsigned clock, double t) {
+#if MODEL_INTERFACES & CFMU_SE
+    if (!steppable(g, "ActivateModelPartition")) return CFMU_ERROR;
+    int st = model_activate(g, clock, t);
+    if (st >= CFMU_ERROR) g->failed = 1;
+    return st;
+#else
+    (void)clock; (void)t;
+    cfmu_logf(g, CFMU_ERROR, MODEL_NAME " offers no scheduled execution");
+    return CFMU_ERROR;
+#endif
 }
 
 int cfmu_get_state(cfmu_t *g, void **state) {

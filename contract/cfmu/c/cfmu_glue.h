@@ -9,9 +9,21 @@
  *   MODEL_NAME       short name for messages ("plant")
  *   MODEL_TOKEN      the FMI 2.0 guid / FMI 3.0 instantiationToken
  *   MODEL_MSG        room for one log message (bytes)
- *   MODEL_NX         (optional) number of continuous states: the glue then
- *                    offers model exchange too (no event indicators)
- * and model.c implements the model_* functions below. */
+ * and optionally, each switching on a part of the standard (the model then
+ * implements the model_* functions listed for it below):
+ *   MODEL_NX         number of continuous states: model exchange
+ *   MODEL_NZ         number of event indicators (state events; model exchange)
+ *   MODEL_EVENTS     discrete states: the model's event iteration, time events
+ *   MODEL_INTERFACES the interfaces offered, CFMU_CS | CFMU_ME | CFMU_SE (default
+ *                    CFMU_CS, and CFMU_ME with MODEL_NX); CFMU_SE is FMI 3.0
+ *                    Scheduled Execution: one model partition per input Clock
+ *   MODEL_STRUCTURAL structural parameters: FMI 3.0 configuration mode (the
+ *                    model accepts them while g->mode == MODE_CONFIG)
+ *   MODEL_UINT64     FMI 3.0 UInt64 scalars
+ *   MODEL_STRINGS    String scalars (FMI 2.0 and 3.0)
+ *   MODEL_BINARIES   FMI 3.0 Binary scalars
+ * and model.c implements the model_* functions below. An FMU state is a copy
+ * of model_t, so strings and binaries live in fixed arrays inside it. */
 #ifndef CFMU_GLUE_H
 #define CFMU_GLUE_H
 
@@ -27,7 +39,40 @@
 #endif
 
 enum { CFMU_OK = 0, CFMU_WARNING = 1, CFMU_DISCARD = 2, CFMU_ERROR = 3, CFMU_FATAL = 4 };
-enum { MODE_INSTANTIATED, MODE_INIT, MODE_STEP, MODE_TERMINATED };
+/* MODE_STEP: step mode (co-simulation), continuous-time/event mode (model
+ * exchange), clock activation mode (scheduled execution) */
+enum { MODE_INSTANTIATED, MODE_INIT, MODE_STEP, MODE_TERMINATED, MODE_CONFIG };
+
+/* the interfaces (MODEL_INTERFACES) */
+#define CFMU_CS 1
+#define CFMU_ME 2
+#define CFMU_SE 4
+#ifndef MODEL_INTERFACES
+#ifdef MODEL_NX
+#define MODEL_INTERFACES (CFMU_CS | CFMU_ME)
+#else
+#define MODEL_INTERFACES CFMU_CS
+#endif
+#endif
+#if (MODEL_INTERFACES & CFMU_ME) && !defined(MODEL_NX)
+#error "model exchange (CFMU_ME) needs MODEL_NX continuous states"
+#endif
+#ifndef MODEL_NZ
+#define MODEL_NZ 0
+#endif
+#if MODEL_NZ > 0 && !defined(MODEL_EVENTS)
+#error "event indicators (MODEL_NZ) need the model's event iteration (MODEL_EVENTS)"
+#endif
+
+/* what one pass of the event iteration found (FMI 2.0 fmi2EventInfo, FMI 3.0
+ * fmi3UpdateDiscreteStates' outputs) */
+typedef struct {
+    int needed;              /* another pass is needed */
+    int terminate;           /* the model ends the simulation */
+    int values_changed;      /* continuous states were changed */
+    int next_time_defined;   /* a time event is ahead, at next_time */
+    double next_time;
+} cfmu_event_info;
 
 typedef void (*cfmu_log_fn)(void *ctx, int status, const char *category, const char *message);
 
@@ -60,6 +105,19 @@ int cfmu_reset(cfmu_t *g);
  * for nvr value references (n > nvr: arrays, FMI 3.0) */
 int cfmu_get(cfmu_t *g, const unsigned *vr, size_t nvr, char kind, double *real, int *integer, size_t n);
 int cfmu_set(cfmu_t *g, const unsigned *vr, size_t nvr, char kind, const double *real, const int *integer, size_t n);
+/* String (FMI 2.0 and 3.0), Binary and UInt64 (FMI 3.0) scalars: one value per value reference */
+int cfmu_get_strings(cfmu_t *g, const unsigned *vr, size_t nvr, const char **values);
+int cfmu_set_strings(cfmu_t *g, const unsigned *vr, size_t nvr, const char *const *values);
+int cfmu_get_binaries(cfmu_t *g, const unsigned *vr, size_t nvr, size_t *sizes, const unsigned char **values);
+int cfmu_set_binaries(cfmu_t *g, const unsigned *vr, size_t nvr, const size_t *sizes, const unsigned char *const *values);
+int cfmu_get_uint64(cfmu_t *g, const unsigned *vr, size_t nvr, unsigned long long *values);
+int cfmu_set_uint64(cfmu_t *g, const unsigned *vr, size_t nvr, const unsigned long long *values);
+/* configuration mode (MODEL_STRUCTURAL), events (MODEL_EVENTS, MODEL_NZ), clock activation (CFMU_SE) */
+int cfmu_enter_config(cfmu_t *g);
+int cfmu_exit_config(cfmu_t *g);
+int cfmu_event_update(cfmu_t *g, cfmu_event_info *info);
+int cfmu_event_indicators(cfmu_t *g, double *z, size_t n);
+int cfmu_activate(cfmu_t *g, unsigned clock, double t);
 int cfmu_get_state(cfmu_t *g, void **state);
 int cfmu_set_state(cfmu_t *g, const void *state);
 void cfmu_free_state(void **state);
@@ -74,9 +132,11 @@ int model_defaults(cfmu_t *g);
 int model_initialize(cfmu_t *g, double t0);
 /* outputs asked for during initialisation (parameters stay settable) */
 int model_init_outputs(cfmu_t *g, double t0);
+#if MODEL_INTERFACES & CFMU_CS
 /* advance from t by h (h > 0: the glue refuses other steps); set g->failed when the model cannot go on, or g->terminating
  * (returning CFMU_DISCARD) when it ends the simulation before t + h */
 int model_step(cfmu_t *g, double t, double h);
+#endif
 /* the model's time (FMI 3.0 lastSuccessfulTime, FMI 2.0 fmi2LastSuccessfulTime) */
 double model_time(const cfmu_t *g);
 /* one value reference: at most `room` values; *count = how many it took */
@@ -89,6 +149,32 @@ int model_get_states(cfmu_t *g, double *x);
 int model_set_states(cfmu_t *g, const double *x);
 int model_derivatives(cfmu_t *g, double *dx);
 void model_set_time(cfmu_t *g, double t);
+#endif
+#if MODEL_NZ > 0
+/* the MODEL_NZ event indicators: a state event where one changes sign */
+int model_event_indicators(cfmu_t *g, double *z);
+#endif
+#ifdef MODEL_EVENTS
+/* one pass of the event iteration at the model's time (after initialisation and
+ * at every state, time or step event): update the discrete states, fill info */
+int model_event_update(cfmu_t *g, cfmu_event_info *info);
+#endif
+#if MODEL_INTERFACES & CFMU_SE
+/* run the model partition of input clock `clock`, ticking at t */
+int model_activate(cfmu_t *g, unsigned clock, double t);
+#endif
+/* one scalar each; a string or binary stays valid until the next call on the instance */
+#ifdef MODEL_UINT64
+int model_get_uint64(cfmu_t *g, unsigned vr, unsigned long long *value);
+int model_set_uint64(cfmu_t *g, unsigned vr, unsigned long long value);
+#endif
+#ifdef MODEL_STRINGS
+int model_get_string(cfmu_t *g, unsigned vr, const char **value);
+int model_set_string(cfmu_t *g, unsigned vr, const char *value);
+#endif
+#ifdef MODEL_BINARIES
+int model_get_binary(cfmu_t *g, unsigned vr, const unsigned char **value, size_t *size);
+int model_set_binary(cfmu_t *g, unsigned vr, const unsigned char *value, size_t size);
 #endif
 
 #if defined(__GNUC__)
