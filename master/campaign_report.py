@@ -22,6 +22,7 @@ import numpy as np
 
 from . import campaign
 from . import scenario as scenario_mod
+from .report import save_png
 from .runner import find_scenario
 
 
@@ -181,11 +182,7 @@ def _histograms(results, out_dir: Path) -> list[Path]:
         ax.hist(vals, bins=max(5, min(30, len(vals) // 3)), color="#4a7ab5")
         ax.set_title(name, fontsize=9)
         ax.set_ylabel("runs")
-        fig.tight_layout()
-        p = out_dir / f"hist_{name}.png"
-        fig.savefig(p, dpi=90)
-        plt.close(fig)
-        paths.append(p)
+        paths.append(save_png(fig, out_dir / f"hist_{name}.png", dpi=90))
     return paths
 
 
@@ -225,11 +222,7 @@ def _eb_bars(table, out_dir: Path) -> list[Path]:
         ax.barh([s for s, _ in srcs], [abs(d) for _, d in srcs], color="#b5654a")
         ax.set_xscale("log")
         ax.set_title(f"|deviation from benchmark|: {name}", fontsize=9)
-        fig.tight_layout()
-        p = out_dir / f"eb_{name}.png"
-        fig.savefig(p, dpi=90)
-        plt.close(fig)
-        paths.append(p)
+        paths.append(save_png(fig, out_dir / f"eb_{name}.png", dpi=90))
     return paths
 
 

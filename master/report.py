@@ -311,12 +311,19 @@ def make_plots(specs, signals: SignalSet, out_dir: Path) -> list[Path]:
         ax.grid(True, alpha=0.3)
         if len(spec["signals"]) > 1:
             ax.legend(fontsize=7, ncol=min(4, len(spec["signals"])))
-        fig.tight_layout()
-        path = out_dir / f"{spec['name']}.png"
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save_png(fig, out_dir / f"{spec['name']}.png", dpi=100))
     return paths
+
+
+def save_png(fig, path: Path, dpi: int) -> Path:
+    """Lay a matplotlib figure out, write it to ``path`` as PNG and close it (pyplot
+    keeps every figure open until closed): the end of every picture the reports draw."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
 
 
 def write_html(path: Path, summary: dict, metric_specs, plots: list[Path], media_html: str = ""):
