@@ -280,16 +280,9 @@ def render_3d(rec: Recording, t_ns, look_at=("C", "T"), view=(25.0, -60.0), size
     if lines:
         ax.add_collection3d(Line3DCollection([seg for seg, _ in lines], colors=[c for _, c in lines],
                                              linewidths=1.2), autolim=False)
-    centres = []
-    for name in look_at:
-        try:
-            centres.append(tree.pose(name)[0])
-        except KeyError:
-            pass
-    c = np.mean(centres, axis=0) if centres else np.zeros(3)
+    c, spread_m = _framing(tree, look_at)
     if half_width_m is None:
-        spread = max((np.linalg.norm(p - c) for p in centres), default=1.0)
-        half_width_m = 1.1 * spread + 0.6
+        half_width_m = spread_m
     for setter, k in ((ax.set_xlim, 0), (ax.set_ylim, 1), (ax.set_zlim, 2)):
         setter(c[k] - half_width_m, c[k] + half_width_m)
     ax.set_box_aspect((1, 1, 1))
@@ -301,6 +294,19 @@ def render_3d(rec: Recording, t_ns, look_at=("C", "T"), view=(25.0, -60.0), size
     if title:
         ax.set_title(title, fontsize=9)
     return fig
+
+
+def _framing(tree, look_at) -> tuple:
+    """(centre, half width in m) of a view on the frames ``look_at`` (those the
+    tree has): their mean, and 1.1 x their largest distance from it + 0.6 m."""
+    centres = []
+    for name in look_at:
+        try:
+            centres.append(tree.pose(name)[0])
+        except KeyError:
+            pass
+    c = np.mean(centres, axis=0) if centres else np.zeros(3)
+    return c, 1.1 * max((np.linalg.norm(p - c) for p in centres), default=1.0) + 0.6
 
 
 def _png(fig) -> bytes:
@@ -321,15 +327,7 @@ def animation_gif(rec: Recording, t0_ns, t1_ns, n_frames=40, look_at=("C", "T"),
     frames = []
     times = np.linspace(t0_ns, t1_ns, max(2, n_frames)).astype(np.int64)
     # one framing for the whole clip: the bodies' spread at its start
-    tree = rec.tree(int(times[0]))
-    pts = []
-    for name in look_at:
-        try:
-            pts.append(tree.pose(name)[0])
-        except KeyError:
-            pass
-    c = np.mean(pts, axis=0) if pts else np.zeros(3)
-    half = 1.1 * max((np.linalg.norm(p - c) for p in pts), default=1.0) + 0.6
+    _, half = _framing(rec.tree(int(times[0])), look_at)
     for t in times:
         fig = render_3d(rec, int(t), look_at, view, size_px, title=f"t = {t / 1e9:.1f} s",
                         half_width_m=half)
@@ -392,9 +390,9 @@ def build(sc, out_dir: Path, signals) -> str:
     look_at = tuple(spec.get("look_at", ["C", "T"]))
     times = key_times(rec, signals, spec)
     parts = ["<h2>Scene</h2>"]
-    cameras = [e for e in sc.extra.get("scene", []) if isinstance(e, dict) and "pinhole" in e]
+    pinholes = [e for e in sc.extra.get("scene", []) if isinstance(e, dict) and "pinhole" in e]
     frame_of = {s["instance"]: s.get("frame_id", s["instance"]) for s in sc.extra.get("images", [])}
-    for cam in cameras:
+    for cam in pinholes:
         inst = cam["pinhole"]
         topic = next((s.get("topic", f"/{s['instance']}/image") for s in sc.extra.get("images", [])
                       if s["instance"] == inst), f"/{inst}/image")
@@ -446,6 +444,8 @@ def scatter(xs, ys, runs, path: Path, xlabel, ylabel, title="", limits=(None, No
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .report import save_png
+
     fig, ax = plt.subplots(figsize=(5.2, 4.2))
     pts = ax.scatter(xs, ys, c=runs, cmap="viridis", s=24, edgecolors="0.2", linewidths=0.4)
     if len(xs):
@@ -463,10 +463,7 @@ def scatter(xs, ys, runs, path: Path, xlabel, ylabel, title="", limits=(None, No
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=9)
     ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_png(fig, path, dpi=100)
 
 
 __all__ = ["build", "Recording", "render_3d", "animation_gif", "camera_frame", "scatter"]
