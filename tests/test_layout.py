@@ -1,6 +1,7 @@
 """The layout's rules: the import names resolve from the tree itself (README.md,
 Import names), and units never reach up into the master."""
 import ast
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -96,17 +97,61 @@ def test_a_static_resolver_finds_the_master_from_the_tree(on_path):
     assert found == ([ROOT / "master" / "runner.py"] if on_path else [])
 
 
+# issue 21's done-when: `grep -rniwE "plant|chaser|target|camera|sc1|sc2" master` finds
+# nothing outside docs and tests. Whole words in any case, as grep -w reads them ("_" is
+# part of a word: camera_frame is not a hit, sc1-geo is), with the plurals and the
+# scenario names added.
+_SPACECRAFT_WORDS = re.compile(r"\b(plants?|chasers?|targets?|cameras?|sc1|sc2|sc1_geo|sc2_leo)\b",
+                               re.IGNORECASE)
+# The hits that stay, each its file and exact (stripped) line, with the reason; any other
+# hit fails, and so does an exception whose line is gone (the list stays exact).
+_ALLOWED_HITS = {
+    ("master/lifecycle.py",
+     'self._thread = threading.Thread(target=self._watch, name="proxops-watchdog", daemon=True)'):
+        "Python's keyword: threading.Thread(target=...) names the function the thread runs",
+    ("master/ssp.py",
+     'mapping = {conv[1](e.get("source")): conv[1](e.get("target"))'):
+        "the SSP standard's attribute: ssc:MapEntry source/target (SSP 1.0, SystemStructureCommon)",
+    ("master/ssp.py",
+     'source, renamed = entry.get("source"), entry.get("target")'):
+        "the SSP standard's attribute: ssm:MappingEntry source/target (SSP 1.0, ParameterMapping)",
+}
+
+
+def _spacecraft_hits(root: Path) -> dict:
+    """(file, stripped line) -> line numbers of every line of master/**/*.py (tests left
+    out) holding one of the words."""
+    hits: dict = {}
+    for p in sorted((root / "master").rglob("*.py")):
+        if "tests" in p.relative_to(root).parts:
+            continue
+        for n, line in enumerate(p.read_text().splitlines(), 1):
+            if _SPACECRAFT_WORDS.search(line):
+                hits.setdefault((p.relative_to(root).as_posix(), line.strip()), []).append(n)
+    return hits
+
+
 def test_the_master_names_no_spacecraft():
-    # "target" stays out: there it is the standards' and Python's word (an SSP
-    # connection's target, a dispersion's target parameter, Thread(target=...));
-    # the 3-D scene's view is a "pinhole" (Foxglove's schema CameraCalibration is
-    # one word, not matched)
-    import re
-    word = re.compile(r"\b(plant|chaser|camera|sc1|sc2|sc1_geo|sc2_leo)\b", re.IGNORECASE)
-    hits = [f"{p.relative_to(ROOT)}:{n}: {line.strip()}"
-            for p in sorted((ROOT / "master").rglob("*.py")) if "tests" not in p.parts
-            for n, line in enumerate(p.read_text().splitlines(), 1) if word.search(line)]
-    assert not hits, "spacecraft words in master/:\n" + "\n".join(hits)
+    hits = _spacecraft_hits(ROOT)
+    new = [f"{f}:{','.join(map(str, ns))}: {line}" for (f, line), ns in hits.items()
+           if (f, line) not in _ALLOWED_HITS]
+    assert not new, "spacecraft words in master/:\n" + "\n".join(new)
+    gone = [f"{f}: {line}" for f, line in _ALLOWED_HITS if (f, line) not in hits]
+    assert not gone, "allowed exceptions no longer in master/ (remove them from the list):\n" + \
+        "\n".join(gone)
+
+
+def test_the_spacecraft_grep_sees_what_it_should(tmp_path):
+    # the oracle: a tree with hits in each form, an allowed line, and look-alikes that are
+    # no hit (a word inside an identifier, a test folder)
+    (tmp_path / "master" / "tests").mkdir(parents=True)
+    (tmp_path / "master" / "a.py").write_text(
+        "x = 1  # the Chaser\nrun('SC2-LEO')\ncameras = []\ncamera_frame(1)\nplantation = 2\n"
+        "mass_target_kg = 3\n")
+    (tmp_path / "master" / "tests" / "t.py").write_text("plant = 1\n")
+    assert _spacecraft_hits(tmp_path) == {("master/a.py", "x = 1  # the Chaser"): [1],
+                                          ("master/a.py", "run('SC2-LEO')"): [2],
+                                          ("master/a.py", "cameras = []"): [3]}
 
 
 def test_every_c_source_is_package_data(monkeypatch):
