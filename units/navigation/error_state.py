@@ -194,3 +194,94 @@ def _block_white_noise(dt: float, var: float) -> np.ndarray:
     # steps are nearly always the same few sizes: build each matrix once
     return Q_continuous_white_noise(dim=2, dt=dt, spectral_density=var, block_size=3,
                                     order_by_dim=False)
+
+
+class PoseRateState:
+    """Base of the relative filters' nominal states (T/C, G/E): dataclasses of
+    four fields, in this order, a position, its velocity (3), an attitude
+    quaternion (4, scalar first) and an angular rate (3), each named with its
+    frames by its filter. Their 12 error states are [dr, dv, dtheta, dw], the
+    attitude error right-multiplicative."""
+
+    def copy(self):
+        return type(self)(*(getattr(self, name).copy() for name in self.__dataclass_fields__))
+
+    def fold(self, dx: np.ndarray) -> None:
+        """Fold the error-state correction ``dx`` into this nominal state."""
+        r, v, q, w = self.__dataclass_fields__
+        setattr(self, r, getattr(self, r) + dx[0:3])
+        setattr(self, v, getattr(self, v) + dx[3:6])
+        setattr(self, q, quat.normalize(quat.mul(getattr(self, q), quat.from_rotvec(dx[6:9]))))
+        setattr(self, w, getattr(self, w) + dx[9:12])
+
+
+class PoseRateFilter:
+    """The multiplicative EKF both relative filters are (T/C, G/E): a
+    :class:`PoseRateState` with 12 error states, a camera measuring a feature
+    frame F in the camera frame S. A filter gives ``propagate_state(x, dt,
+    *inputs)``, ``_jacobian(x)`` (the error-state system matrix) and
+    possibly its own ``_process_noise(dt)``; its config has the gating settings, ``R_cam`` and
+    ``max_latency_s``."""
+
+    N = 12
+
+    def __init__(self, cfg, state: PoseRateState | None = None, P0=None):
+        self.cfg = cfg
+        self.x = state.copy() if state is not None else None
+        self.kf = ErrorStateFilter(self.N, np.eye(self.N) if P0 is None else P0,
+                                   cfg.gate_probability, cfg.max_consecutive_rejections,
+                                   cfg.ungated_first)
+
+    @property
+    def initialised(self) -> bool:
+        return self.x is not None
+
+    def _process_noise(self, dt: float) -> np.ndarray:
+        """White relative acceleration and angular acceleration (sigma_acc, sigma_alpha)."""
+        Q = np.zeros((self.N, self.N))
+        Q[0:6, 0:6] = block_white_noise(dt, self.cfg.sigma_acc ** 2)
+        Q[6:12, 6:12] = block_white_noise(dt, self.cfg.sigma_alpha ** 2)
+        return Q
+
+    def _predict(self, dt: float, *inputs) -> None:
+        """Propagate over dt (inputs held): the nominal state by its model, the
+        covariance through exp(A dt) and the process noise."""
+        if self.x is None or dt <= 0.0:
+            return
+        F = taylor_transition(self._jacobian(self.x), dt)
+        self.x = self.propagate_state(self.x, dt, *inputs)
+        self.kf.predict_covariance(F, self._process_noise(dt))
+
+    def _update(self, y, H, R) -> UpdateResult:
+        """One gated measurement update, folded into the nominal state if accepted."""
+        res = self.kf.update(y, H, R)
+        if res.accepted:
+            self._apply(res.dx)
+        return res
+
+    def _camera_update(self, r_F_S, q_S_F, latency_s: float, R, predicted, jacobian,
+                       inputs=()) -> UpdateResult:
+        """Correct with one camera pose of F in S taken ``latency_s`` seconds ago:
+        ``predicted(x)`` is the (r_F_S, q_S_F) a state predicts, ``jacobian(x)``
+        its 6 x 12 measurement matrix. A late frame is compared with the state
+        back-propagated to its time stamp (``inputs`` held), and the correction
+        is mapped to now through the transition matrix (H_now = H(t_img)
+        Phi(t_img <- t_now)), so no state history is kept. ``R`` (6x6, position
+        in S then attitude in F) overrides the configured noise for this fix."""
+        if not 0.0 <= latency_s <= self.cfg.max_latency_s:
+            self.kf.n_rejected += 1
+            return UpdateResult(False, float("nan"), float("nan"), np.zeros(self.N))
+        x_img, Phi_back = self.x, np.eye(self.N)
+        if latency_s > 0.0:
+            x_img = self.propagate_state(self.x, -latency_s, *inputs)
+            Phi_back = taylor_transition(self._jacobian(self.x), -latency_s)
+        r_pred, q_pred = predicted(x_img)
+        y = np.concatenate((np.asarray(r_F_S, float) - r_pred,
+                            attitude_residual(q_pred, quat.normalize(q_S_F))))
+        return self._update(y, jacobian(x_img) @ Phi_back, self.cfg.R_cam if R is None else R)
+
+    def _apply(self, dx: np.ndarray) -> None:
+        self.x.fold(dx)
+        G = np.eye(self.N)
+        G[6:9, 6:9] = attitude_reset_jacobian(dx[6:9])
+        self.kf.reset(G)

@@ -32,8 +32,7 @@ import numpy as np
 
 from proxops.units.common import quaternion as quat
 
-from .error_state import (ErrorStateFilter, UpdateResult, attitude_reset_jacobian,
-                          attitude_residual, block_white_noise, identity, taylor_transition)
+from .error_state import PoseRateFilter, PoseRateState, UpdateResult, attitude_residual, identity
 
 
 @dataclass
@@ -80,14 +79,11 @@ class GEConfig:
 
 
 @dataclass
-class GEState:
+class GEState(PoseRateState):
     r_GE_E: np.ndarray
     v_GE_E: np.ndarray
     q_E_G: np.ndarray
     w_GE_G: np.ndarray
-
-    def copy(self) -> "GEState":
-        return GEState(self.r_GE_E.copy(), self.v_GE_E.copy(), self.q_E_G.copy(), self.w_GE_G.copy())
 
 
 @dataclass
@@ -151,21 +147,8 @@ def _fk_jacobian(cfg: GEConfig, R_C_T, R_E_C, w_TC_T, w_EC_C) -> np.ndarray:
     return J
 
 
-class GEFilter:
+class GEFilter(PoseRateFilter):
     """Multiplicative EKF of the grasping point relative to the end-effector."""
-
-    N = 12
-
-    def __init__(self, cfg: GEConfig, state: GEState | None = None, P0=None):
-        self.cfg = cfg
-        self.x = state.copy() if state is not None else None
-        self.kf = ErrorStateFilter(self.N, np.eye(self.N) if P0 is None else P0,
-                                   cfg.gate_probability, cfg.max_consecutive_rejections,
-                                   cfg.ungated_first)
-
-    @property
-    def initialised(self) -> bool:
-        return self.x is not None
 
     @staticmethod
     def propagate_state(x: GEState, dt: float) -> GEState:
@@ -180,14 +163,7 @@ class GEFilter:
         return A
 
     def predict(self, dt: float) -> None:
-        if self.x is None or dt <= 0.0:
-            return
-        F = taylor_transition(self._jacobian(self.x), dt)
-        self.x = self.propagate_state(self.x, dt)
-        Q = np.zeros((self.N, self.N))
-        Q[0:6, 0:6] = block_white_noise(dt, self.cfg.sigma_acc ** 2)
-        Q[6:12, 6:12] = block_white_noise(dt, self.cfg.sigma_alpha ** 2)
-        self.kf.predict_covariance(F, Q)
+        self._predict(dt)
 
     def initialise(self, m: FKPseudoMeasurement) -> None:
         self.x = m.state.copy()
@@ -197,10 +173,7 @@ class GEFilter:
         x, z = self.x, m.state
         y = np.concatenate((z.r_GE_E - x.r_GE_E, z.v_GE_E - x.v_GE_E,
                             attitude_residual(x.q_E_G, z.q_E_G), z.w_GE_G - x.w_GE_G))
-        res = self.kf.update(y, identity(self.N), m.R)
-        if res.accepted:
-            self._apply(res.dx)
-        return res
+        return self._update(y, identity(self.N), m.R)
 
     def update_fk_twist(self, m: FKPseudoMeasurement) -> UpdateResult:
         """Only the relative velocity and rate rows of the FK pseudo-measurement:
@@ -209,10 +182,7 @@ class GEFilter:
         x, z = self.x, m.state
         rows = np.r_[3:6, 9:12]
         y = np.concatenate((z.v_GE_E - x.v_GE_E, z.w_GE_G - x.w_GE_G))
-        res = self.kf.update(y, identity(self.N)[rows], m.R[np.ix_(rows, rows)])
-        if res.accepted:
-            self._apply(res.dx)
-        return res
+        return self._update(y, identity(self.N)[rows], m.R[np.ix_(rows, rows)])
 
     def predicted_camera(self, x: GEState) -> tuple[np.ndarray, np.ndarray]:
         c = self.cfg
@@ -230,29 +200,5 @@ class GEFilter:
         return H
 
     def update_camera(self, r_F_S, q_S_F, latency_s: float = 0.0, R=None) -> UpdateResult:
-        """Arm-camera pose of F in S taken latency_s ago (see TCFilter.update_camera)."""
-        if not 0.0 <= latency_s <= self.cfg.max_latency_s:
-            self.kf.n_rejected += 1
-            return UpdateResult(False, float("nan"), float("nan"), np.zeros(self.N))
-        x_img, Phi_back = self.x, np.eye(self.N)
-        if latency_s > 0.0:
-            x_img = self.propagate_state(self.x, -latency_s)
-            Phi_back = taylor_transition(self._jacobian(self.x), -latency_s)
-        r_pred, q_pred = self.predicted_camera(x_img)
-        y = np.concatenate((np.asarray(r_F_S, float) - r_pred,
-                            attitude_residual(q_pred, quat.normalize(q_S_F))))
-        res = self.kf.update(y, self.camera_jacobian(x_img) @ Phi_back,
-                             self.cfg.R_cam if R is None else R)
-        if res.accepted:
-            self._apply(res.dx)
-        return res
-
-    def _apply(self, dx: np.ndarray) -> None:
-        x = self.x
-        x.r_GE_E = x.r_GE_E + dx[0:3]
-        x.v_GE_E = x.v_GE_E + dx[3:6]
-        x.q_E_G = quat.normalize(quat.mul(x.q_E_G, quat.from_rotvec(dx[6:9])))
-        x.w_GE_G = x.w_GE_G + dx[9:12]
-        G = np.eye(self.N)
-        G[6:9, 6:9] = attitude_reset_jacobian(dx[6:9])
-        self.kf.reset(G)
+        """Arm-camera pose of F in S taken latency_s ago (PoseRateFilter._camera_update)."""
+        return self._camera_update(r_F_S, q_S_F, latency_s, R, self.predicted_camera, self.camera_jacobian)

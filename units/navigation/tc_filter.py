@@ -33,8 +33,7 @@ import numpy as np
 from proxops.units.common import quaternion as quat
 from proxops.units.common.frames import R_H_O, R_O_H
 
-from .error_state import (ConstantTransition, ErrorStateFilter, UpdateResult, attitude_reset_jacobian,
-                          attitude_residual, block_white_noise, identity, taylor_transition)
+from .error_state import ConstantTransition, PoseRateFilter, PoseRateState, UpdateResult, identity
 
 RATE_CONSTANT = 0  # Eq. 6
 RATE_EULER = 1  # Eq. 7
@@ -76,14 +75,11 @@ class TCConfig:
 
 
 @dataclass
-class TCState:
+class TCState(PoseRateState):
     r_CT_H: np.ndarray
     v_CT_H: np.ndarray
     q_C_T: np.ndarray
     w_TI_T: np.ndarray
-
-    def copy(self) -> "TCState":
-        return TCState(self.r_CT_H.copy(), self.v_CT_H.copy(), self.q_C_T.copy(), self.w_TI_T.copy())
 
 
 def cw_matrix_H(n: float) -> np.ndarray:
@@ -97,24 +93,14 @@ def cw_matrix_H(n: float) -> np.ndarray:
     return A
 
 
-class TCFilter:
+class TCFilter(PoseRateFilter):
     """Multiplicative EKF of the target/chaser relative state."""
 
-    N = 12
-
     def __init__(self, config: TCConfig, state: TCState | None = None, P0=None):
-        self.cfg = config
+        super().__init__(config, state, P0)
         self._A_cw = cw_matrix_H(config.mean_motion_rad_s)
         self._cw = ConstantTransition(self._A_cw, slice(3, 6))
-        self.x: TCState | None = state.copy() if state is not None else None
-        self.kf = ErrorStateFilter(self.N, np.eye(self.N) if P0 is None else P0,
-                                   config.gate_probability, config.max_consecutive_rejections,
-                                   config.ungated_first)
         self.last_update: UpdateResult | None = None
-
-    @property
-    def initialised(self) -> bool:
-        return self.x is not None
 
     # --- models ----------------------------------------------------------------
 
@@ -150,11 +136,8 @@ class TCFilter:
         return A
 
     def _process_noise(self, dt: float) -> np.ndarray:
-        c = self.cfg
-        Q = np.zeros((self.N, self.N))
-        Q[0:6, 0:6] = block_white_noise(dt, c.sigma_acc ** 2)
-        Q[6:12, 6:12] = block_white_noise(dt, c.sigma_alpha ** 2)
-        Q[6:9, 6:9] += np.eye(3) * c.sigma_gyro_arw ** 2 * dt
+        Q = super()._process_noise(dt)
+        Q[6:9, 6:9] += np.eye(3) * self.cfg.sigma_gyro_arw ** 2 * dt
         return Q
 
     # --- filter steps ------------------------------------------------------------
@@ -162,11 +145,7 @@ class TCFilter:
     def predict(self, dt: float, a_C_H, w_CI_C) -> None:
         """Propagate over dt with the chaser specific force a_C_H (m/s^2, in H) and
         the chaser inertial rate w_CI_C (rad/s, in C), both held over dt."""
-        if self.x is None or dt <= 0.0:
-            return
-        F = taylor_transition(self._jacobian(self.x), dt)
-        self.x = self.propagate_state(self.x, dt, a_C_H, w_CI_C)
-        self.kf.predict_covariance(F, self._process_noise(dt))
+        self._predict(dt, a_C_H, w_CI_C)
 
     def predicted_measurement(self, x: TCState, q_C_H) -> tuple[np.ndarray, np.ndarray]:
         """Eq. 9: (r_F_S, q_S_F) predicted from a state and the chaser attitude."""
@@ -196,46 +175,20 @@ class TCFilter:
 
     def update_camera(self, r_F_S, q_S_F, q_C_H, latency_s: float = 0.0,
                       a_C_H=None, w_CI_C=None, R=None) -> UpdateResult:
-        """Correct with one body-camera pose taken ``latency_s`` seconds ago.
-
-        A late frame is compared with the state back-propagated to its time stamp,
-        and the correction is mapped to now through the transition matrix
-        (H_now = H(t_img) Phi(t_img <- t_now)), so no state history is kept.
-        ``q_C_H`` is the chaser attitude at the image time; ``R`` (6x6, position
-        in S then attitude in F) overrides the configured noise for this fix.
+        """Correct with one body-camera pose taken ``latency_s`` seconds ago
+        (PoseRateFilter._camera_update: the state back-propagated to the image
+        time with the chaser's specific force ``a_C_H`` and rate ``w_CI_C``,
+        zero if not given). ``q_C_H`` is the chaser attitude at the image time;
+        ``R`` overrides the configured noise for this fix.
         """
         if self.x is None:
             raise RuntimeError("TCFilter.update_camera before initialisation")
-        if not 0.0 <= latency_s <= self.cfg.max_latency_s:
-            res = UpdateResult(False, float("nan"), float("nan"), np.zeros(self.N))
-            self.kf.n_rejected += 1
-            self.last_update = res
-            return res
         a_C_H = np.zeros(3) if a_C_H is None else a_C_H
         w_CI_C = np.zeros(3) if w_CI_C is None else w_CI_C
-        x_img, Phi_back = self.x, np.eye(self.N)
-        if latency_s > 0.0:
-            x_img = self.propagate_state(self.x, -latency_s, a_C_H, w_CI_C)
-            Phi_back = taylor_transition(self._jacobian(self.x), -latency_s)
-        r_pred, q_pred = self.predicted_measurement(x_img, q_C_H)
-        y = np.concatenate((np.asarray(r_F_S, float) - r_pred,
-                            attitude_residual(q_pred, quat.normalize(q_S_F))))
-        H = self.measurement_jacobian(x_img, q_C_H) @ Phi_back
-        res = self.kf.update(y, H, self.cfg.R_cam if R is None else R)
-        if res.accepted:
-            self._apply(res.dx)
-        self.last_update = res
-        return res
-
-    def _apply(self, dx: np.ndarray) -> None:
-        x = self.x
-        x.r_CT_H = x.r_CT_H + dx[0:3]
-        x.v_CT_H = x.v_CT_H + dx[3:6]
-        x.q_C_T = quat.normalize(quat.mul(x.q_C_T, quat.from_rotvec(dx[6:9])))
-        x.w_TI_T = x.w_TI_T + dx[9:12]
-        G = np.eye(self.N)
-        G[6:9, 6:9] = attitude_reset_jacobian(dx[6:9])
-        self.kf.reset(G)
+        self.last_update = self._camera_update(
+            r_F_S, q_S_F, latency_s, R, lambda x: self.predicted_measurement(x, q_C_H),
+            lambda x: self.measurement_jacobian(x, q_C_H), inputs=(a_C_H, w_CI_C))
+        return self.last_update
 
     # --- outputs -------------------------------------------------------------------
 
