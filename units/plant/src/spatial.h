@@ -11,42 +11,34 @@ typedef struct { double E[9]; double r[3]; } xform;
 
 static inline void xf_identity(xform *X) { m3_identity(X->E); v3_set(X->r, 0, 0, 0); }
 
+/* A motion vector [w; v] and a force vector [f; n] with its halves swapped
+ * transform alike (Featherstone 2008, §2.8: X* = X^-T): one half is only
+ * rotated (w, f), the other takes the r x term. The two kernels below are
+ * written once for both, on the halves a (rotated) and b (with r x a). */
+static inline void xf_apply(double *oa, double *ob, const xform *X, const double *a, const double *b) {
+    double t[3], ac[3];
+    v3_copy(ac, a);
+    v3_cross(t, X->r, a);           /* r x a */
+    v3_sub(t, b, t);                /* b - r x a */
+    m3_mul_v(oa, X->E, ac);
+    m3_mul_v(ob, X->E, t);
+}
+static inline void xf_apply_inv(double *oa, double *ob, const xform *X, const double *a, const double *b) {
+    double ra[3], rb[3], t[3];
+    m3t_mul_v(ra, X->E, a);
+    m3t_mul_v(rb, X->E, b);
+    v3_cross(t, X->r, ra);
+    v3_copy(oa, ra);
+    v3_add(ob, rb, t);              /* E^T b + r x E^T a */
+}
 /* motion vector m_A -> m_B */
-static inline void xf_motion(double *o, const xform *X, const double *m) {
-    double t[3], w[3];
-    v3_copy(w, m);
-    v3_cross(t, X->r, m);           /* r x w */
-    v3_sub(t, m + 3, t);            /* v - r x w */
-    m3_mul_v(o, X->E, w);
-    m3_mul_v(o + 3, X->E, t);
-}
+static inline void xf_motion(double *o, const xform *X, const double *m) { xf_apply(o, o + 3, X, m, m + 3); }
 /* inverse motion m_B -> m_A */
-static inline void xf_motion_inv(double *o, const xform *X, const double *m) {
-    double w[3], v[3], t[3];
-    m3t_mul_v(w, X->E, m);
-    m3t_mul_v(v, X->E, m + 3);
-    v3_cross(t, X->r, w);
-    v3_copy(o, w);
-    v3_add(o + 3, v, t);
-}
+static inline void xf_motion_inv(double *o, const xform *X, const double *m) { xf_apply_inv(o, o + 3, X, m, m + 3); }
 /* force f_A -> f_B */
-static inline void xf_force(double *o, const xform *X, const double *f) {
-    double t[3], fl[3];
-    v3_copy(fl, f + 3);
-    v3_cross(t, X->r, fl);
-    v3_sub(t, f, t);                /* n - r x f */
-    m3_mul_v(o, X->E, t);
-    m3_mul_v(o + 3, X->E, fl);
-}
+static inline void xf_force(double *o, const xform *X, const double *f) { xf_apply(o + 3, o, X, f + 3, f); }
 /* transpose force f_B -> f_A (X^T f, used to pass forces to the parent) */
-static inline void xf_force_inv(double *o, const xform *X, const double *f) {
-    double n[3], fl[3], t[3];
-    m3t_mul_v(n, X->E, f);
-    m3t_mul_v(fl, X->E, f + 3);
-    v3_cross(t, X->r, fl);
-    v3_add(o, n, t);
-    v3_copy(o + 3, fl);
-}
+static inline void xf_force_inv(double *o, const xform *X, const double *f) { xf_apply_inv(o + 3, o, X, f + 3, f); }
 /* composition: (X_C_B * X_B_A) = X_C_A */
 static inline void xf_compose(xform *o, const xform *X_C_B, const xform *X_B_A) {
     xform t;
