@@ -30,7 +30,8 @@ Scenario section (all optional; docs/scenario-format.md, Campaigns)::
     [[analysis.error_budget.sources]]
     name = "actuator"
     replace = ["actuator=actuator_real"]      # swap the real unit in
-    # set = ["body.r_com=[0.02, 0.0, 0.0]"]  # or move a parameter to its worst case
+    # set = ["body.r_com=[0.02, 0.0, 0.0]"]  # or move a parameter to its worst case;
+    # or a table, whose values may be references: set = { "body.m" = "${system.body.m}" }
 
     [[analysis.error_budget.sources]]        # a source run from another scenario file
     name = "sensing"
@@ -171,7 +172,7 @@ def error_budget_runs(sc, out: Path) -> list[RunSpec]:
             overrides = json.loads(json.dumps(parent.overrides))  # a copy, never shared
         if "scenario" in src:
             overrides["scenario"] = str(_source_scenario(sc, name, src["scenario"]))
-        overrides["sets"] += list(src.get("set", []))
+        overrides["sets"] += _source_sets(sc, name, src.get("set", []))
         overrides["replaces"] += list(src.get("replace", []))
         baseline = _earlier_source(sc, by_name, name, "baseline", src.get("baseline", "benchmark"))
         part_of = src.get("breakdown_of")
@@ -183,6 +184,33 @@ def error_budget_runs(sc, out: Path) -> list[RunSpec]:
         runs.append(spec)
         by_name[name] = spec
     return runs
+
+
+def _source_sets(sc, name: str, sets) -> list[str]:
+    """A source's ``set``: ``"inst.var=value"`` items as on the command line, or a table
+    ``{ "inst.var" = value }`` whose values may be ``${...}`` references (expanded by the
+    composition, so a source states no value the scenario already holds), each written
+    back as one ``--set`` item."""
+    if isinstance(sets, list) and all(isinstance(s, str) for s in sets):
+        return list(sets)
+    if not isinstance(sets, dict):
+        raise ScenarioError(f"error budget source {name!r}: set must be a list of \"inst.var=value\" "
+                            "or a table { \"inst.var\" = value }", file=sc.path)
+
+    def plain(v):
+        if isinstance(v, float):
+            return math.isfinite(v)
+        return isinstance(v, (bool, int, str)) or (isinstance(v, list) and all(map(plain, v)))
+
+    out = []
+    for key, value in sets.items():
+        if not plain(value):
+            raise ScenarioError(f"error budget source {name!r}: set {key!r}: {value!r} is not a "
+                                "finite number, boolean, string or array of them", file=sc.path)
+        # JSON's numbers, booleans, strings and arrays are TOML inline values that read back
+        # the same (tomli_w writes whole documents, its arrays one element a line)
+        out.append(f"{key}={json.dumps(value, allow_nan=False)}")
+    return out
 
 
 def _earlier_source(sc, by_name: dict, name: str, key: str, wanted) -> RunSpec:

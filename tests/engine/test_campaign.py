@@ -126,3 +126,39 @@ def test_a_bad_dispersion_is_one_line_naming_file_and_dispersion(tmp_path, entry
         scenario.load(path)
     msg = str(exc.value)
     assert "\n" not in msg and msg.startswith(f"{path}: ") and said in msg, msg
+
+
+def test_an_error_budget_source_sets_values_by_reference(tmp_path):
+    """A source's set as a table: its ${...} values come from the scenario, and the
+    runs get the same --set items as the list form written out by hand."""
+    from pathlib import Path
+
+    from proxops.master import campaign, scenario
+    from proxops.master.errors import ScenarioError
+
+    head = ('[scenario]\nname = "r"\nstop_time = 1.0\n\n'
+            '[system.decay]\nrate = 0.8\nstart = [1.0, 2.5e-05]\n\n'
+            '[instance.decay]\nunit = "demo_decay"\nstep = 0.1\nparameters = { k = "${system.decay.rate}", '
+            'on = true }\n\n')
+    by_ref = tmp_path / "by_ref.toml"
+    by_ref.write_text(head + '[[analysis.error_budget.sources]]\nname = "nominal again"\n'
+                      '[analysis.error_budget.sources.set]\n"decay.k" = "${system.decay.rate}"\n'
+                      '"decay.x0" = "${system.decay.start}"\n"decay.on" = "${instance.decay.parameters.on}"\n'
+                      '"decay.label" = "a \\"b\\""\n')
+    by_hand = tmp_path / "by_hand.toml"
+    by_hand.write_text(head + '[[analysis.error_budget.sources]]\nname = "nominal again"\n'
+                       'set = ["decay.k=0.8", "decay.x0=[1.0, 2.5e-05]", "decay.on=true", '
+                       '"decay.label=\\"a \\\\\\"b\\\\\\"\\""]\n')
+    runs = {p.stem: campaign.error_budget_runs(scenario.load(p), Path("out")) for p in (by_ref, by_hand)}
+    assert [r.overrides for r in runs["by_ref"]] == [r.overrides for r in runs["by_hand"]]
+    sets = runs["by_ref"][1].overrides["sets"]
+    # each item reads back as the value it stands for (the command line's parser)
+    assert [scenario._parse_value(s.split("=", 1)[1]) for s in sets] == [0.8, [1.0, 2.5e-05], True, 'a "b"']
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text(head + '[[analysis.error_budget.sources]]\nname = "nan"\n'
+                   '[analysis.error_budget.sources.set]\n"decay.k" = nan\n')
+    with pytest.raises(ScenarioError) as exc:
+        campaign.error_budget_runs(scenario.load(bad), Path("out"))
+    assert "\n" not in str(exc.value) and str(exc.value).startswith(str(bad))
+    assert "source 'nan': set 'decay.k': nan is not a finite number" in str(exc.value)
