@@ -75,6 +75,16 @@ class Driven:
             shutil.rmtree(self.dir, ignore_errors=True)
 
 
+def driven_instance(fmu_path, scenario: str, instance: str) -> Driven:
+    """The FMU with the values scenario ``scenario`` ('sc1', 'sc2') gives its
+    instance ``instance`` (parameters and tuning) set, not yet initialised."""
+    from .scenario_data import instance_values
+    d = Driven(fmu_path)
+    for name, value in instance_values(scenario, instance).items():
+        d.set(name, value)
+    return d
+
+
 def passthrough_trace(fmu_path, mapping: dict, sizes: dict, n_steps=5, dt=0.01, seed=0,
                       start_time=0.0):
     """Drive an FMU with random inputs and return (sent, received) per communication point.

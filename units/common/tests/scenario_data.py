@@ -79,6 +79,21 @@ def loop_case(name: str, **changes):
                     np.array(s["target"]["w_TO_T0"], dtype=float))
 
 
+def start_estimates(case, w_TO_T=(0.0, 0.0, 0.0)) -> dict:
+    """Estimates (the navigation's port names) equal to a :func:`loop_case`'s start:
+    bus, target and grasp point where they start, at rest but for the target's
+    rate ``w_TO_T``, the joints at q0 and still."""
+    from proxops.units.common.arm_model import grasp_point_O
+
+    r_G, q_G = grasp_point_O(case.target, case.r_T_O0, case.q_O_T0)
+    z = [0.0, 0.0, 0.0]
+    return dict(r_C_O_est=case.r_C_O0.tolist(), v_C_O_est=z, q_O_C_est=case.q_O_C0.tolist(),
+                w_CO_C_est=z, r_T_O_est=case.r_T_O0.tolist(), v_T_O_est=z,
+                q_O_T_est=case.q_O_T0.tolist(), w_TO_T_est=list(w_TO_T), r_G_O_est=r_G.tolist(),
+                v_G_O_est=z, q_O_G_est=q_G.tolist(), w_GO_G_est=z,
+                q_est=case.q0_rad.tolist(), qd_est=[0.0] * 7)
+
+
 def controller_config(name: str, **changes):
     """The combined law's configuration as the scenario sets it (units/control/slave.py)."""
     from proxops.units.control.slave import ControlSlave, config_from_parameters

@@ -5,11 +5,10 @@ import pytest
 from fmpy.fmi1 import FMICallException
 
 from proxops.units.build import build_unit
-from proxops.units.common import arm_model
 from proxops.units.common.gnc import Estimates
-from proxops.units.common.tests.fmu_helpers import Driven
-from proxops.units.common.tests.scenario_data import (controller_config, guidance_config,
-                                                      instance_values, loop_case)
+from proxops.units.common.tests.fmu_helpers import Driven, driven_instance
+from proxops.units.common.tests.scenario_data import (controller_config, guidance_config, loop_case,
+                                                      start_estimates)
 from proxops.units.common.tests.twin_checks import check_fmu_fits_slot
 from proxops.units.control.controller import Controller, Reference
 from proxops.units.guidance.model import Guidance
@@ -24,29 +23,11 @@ def fmu():
     return build_unit("control")
 
 
-def _driven(fmu, scenario="sc2"):
-    """The FMU with the values the scenario gives its control instance."""
-    d = Driven(fmu)
-    for name, value in instance_values(scenario, "control").items():
-        d.set(name, value)
-    return d
-
-
 @pytest.fixture
 def unit(fmu):
-    d = _driven(fmu)
+    d = driven_instance(fmu, "sc2", "control")
     yield d
     d.close()
-
-
-def _estimates(sc=SC2, w_TO_T=(0.0, 0.0, 0.0)):
-    r_G, q_G = arm_model.grasp_point_O(sc.target, sc.r_T_O0, sc.q_O_T0)
-    z = [0.0, 0.0, 0.0]
-    return dict(r_C_O_est=sc.r_C_O0.tolist(), v_C_O_est=z, q_O_C_est=sc.q_O_C0.tolist(),
-                w_CO_C_est=z, r_T_O_est=sc.r_T_O0.tolist(), v_T_O_est=z,
-                q_O_T_est=sc.q_O_T0.tolist(), w_TO_T_est=list(w_TO_T), r_G_O_est=r_G.tolist(),
-                v_G_O_est=z, q_O_G_est=q_G.tolist(), w_GO_G_est=z,
-                q_est=sc.q0_rad.tolist(), qd_est=[0.0] * 7)
 
 
 def _declared(unit, values: dict) -> dict:
@@ -79,7 +60,7 @@ def test_declares_only_the_optional_inputs_the_law_reads(fmu):
 
 
 def test_on_the_rest_references_nothing_is_commanded(unit):
-    inputs = _estimates()
+    inputs = start_estimates(SC2)
     refs = Guidance(guidance_config("sc2", t_start_s=10.0)).initial(
         0.0, Estimates.from_ports(inputs)).as_ports()
     unit.initialise(**_declared(unit, inputs))
@@ -94,9 +75,9 @@ def test_on_the_rest_references_nothing_is_commanded(unit):
 @pytest.mark.parametrize("preset,dt", [("sc2", 0.02), ("sc1", 0.05)])
 def test_fmu_commands_are_the_python_laws_for_the_guidance_references(fmu, preset, dt):
     sc = loop_case(preset)
-    unit = _driven(fmu, preset)
+    unit = driven_instance(fmu, preset, "control")
     try:
-        inputs = _estimates(sc, w_TO_T=sc.w_TO_T0.tolist())
+        inputs = start_estimates(sc, w_TO_T=sc.w_TO_T0.tolist())
         est = Estimates.from_ports(inputs)
         gd = Guidance(guidance_config(preset))
         refs = gd.initial(0.0, est).as_ports()
@@ -118,7 +99,7 @@ def test_fmu_commands_are_the_python_laws_for_the_guidance_references(fmu, prese
 
 
 def test_post_capture_phase_commands_no_force(unit):
-    inputs = _estimates(w_TO_T=SC2.w_TO_T0.tolist())
+    inputs = start_estimates(SC2, w_TO_T=SC2.w_TO_T0.tolist())
     gd = Guidance(guidance_config("sc2"))
     refs = gd.initial(0.0, Estimates.from_ports(inputs)).as_ports()
     refs["r_C_O_ref"] = refs["r_C_O_ref"] + [0.01, 0.0, 0.0]   # the bus 1 cm off its reference
@@ -136,7 +117,7 @@ def test_post_capture_phase_commands_no_force(unit):
                                         ("m_T_kg", 0.0), ("q_T_G", [2.0, 0.0, 0.0, 0.0])])
 def test_a_missing_or_bad_spacecraft_parameter_is_one_line_naming_it(unit, name, value):
     unit.set(name, value)
-    unit.initialise(**_declared(unit, _estimates()))
+    unit.initialise(**_declared(unit, start_estimates(SC2)))
     errors = [msg for status, msg in unit.messages if status == 3]
     assert len(errors) == 1 and f"parameter {name}" in errors[0] and "Traceback" not in errors[0]
 
@@ -144,7 +125,7 @@ def test_a_missing_or_bad_spacecraft_parameter_is_one_line_naming_it(unit, name,
 def test_placeholder_start_values_run_and_warn_once_naming_them(fmu):
     bare = Driven(fmu)   # the start values: placeholders, no spacecraft
     try:
-        bare.initialise(**_declared(bare, _estimates()))
+        bare.initialise(**_declared(bare, start_estimates(SC2)))
         assert not any(status >= 3 for status, _ in bare.messages)
         warnings = [msg for status, msg in bare.messages if status == 1]
         assert len(warnings) == 1 and "m_C_kg" in warnings[0] and "I_T" in warnings[0]
@@ -153,19 +134,19 @@ def test_placeholder_start_values_run_and_warn_once_naming_them(fmu):
 
 
 def test_scenario_values_leave_no_placeholder(unit):
-    unit.initialise(**_declared(unit, _estimates()))
+    unit.initialise(**_declared(unit, start_estimates(SC2)))
     assert not any(status >= 1 for status, _ in unit.messages)
 
 
 def test_a_release_threshold_above_the_engage_threshold_is_reported_by_name(unit):
     unit.set("thr_torque_on_Nm", 0.01)
     unit.set("thr_torque_off_Nm", 0.02)
-    unit.initialise(**_declared(unit, _estimates()))
+    unit.initialise(**_declared(unit, start_estimates(SC2)))
     assert any(status == 3 and "thr_torque_off_Nm" in msg for status, msg in unit.messages)
 
 
 def test_non_finite_estimate_is_an_error_naming_the_input(unit):
-    inputs = _estimates()
+    inputs = start_estimates(SC2)
     unit.initialise(**_declared(unit, inputs))
     _set_refs(unit, Guidance(guidance_config("sc2")).initial(
         0.0, Estimates.from_ports(inputs)).as_ports())
@@ -176,7 +157,7 @@ def test_non_finite_estimate_is_an_error_naming_the_input(unit):
 
 
 def test_unknown_phase_is_an_error_naming_the_input(unit):
-    inputs = _estimates()
+    inputs = start_estimates(SC2)
     unit.initialise(**_declared(unit, inputs))
     _set_refs(unit, Guidance(guidance_config("sc2")).initial(
         0.0, Estimates.from_ports(inputs)).as_ports())
@@ -189,7 +170,7 @@ def test_unknown_phase_is_an_error_naming_the_input(unit):
 def test_initialisation_before_the_references_exist_is_not_an_error(unit):
     """A master may exchange inputs in rounds: the guidance gives zero
     quaternions until it has estimates; the law commands nothing meanwhile."""
-    inputs = _estimates()
+    inputs = start_estimates(SC2)
     unit.initialise(**_declared(unit, {**inputs, **{k: v.tolist() if hasattr(v, "tolist") else v
                                                     for k, v in Guidance.idle().items() if k != "grip"}}))
     assert not any(status >= 3 for status, _ in unit.messages)
@@ -197,7 +178,7 @@ def test_initialisation_before_the_references_exist_is_not_an_error(unit):
 
 
 def test_a_reference_that_never_arrives_is_an_error_at_the_first_step(unit):
-    unit.initialise(**_declared(unit, {**_estimates(), **{k: v.tolist() if hasattr(v, "tolist") else v
+    unit.initialise(**_declared(unit, {**start_estimates(SC2), **{k: v.tolist() if hasattr(v, "tolist") else v
                                                           for k, v in Guidance.idle().items() if k != "grip"}}))
     with pytest.raises(FMICallException):
         unit.step(0.0, 0.02)
@@ -209,7 +190,7 @@ def test_fmu_state_round_trip_keeps_the_split_state_and_the_stacked_model(unit):
     post-capture model built after the snapshot, are restored, so a replay
     gives the same commands bit for bit."""
     unit.set("thr_torque_on_Nm", 0.01)
-    inputs = _estimates(w_TO_T=SC2.w_TO_T0.tolist())
+    inputs = start_estimates(SC2, w_TO_T=SC2.w_TO_T0.tolist())
     inputs["w_CO_C_est"] = [0.0, 0.01, -0.005]     # the bus turning: the law asks for torque
     refs = Guidance(guidance_config("sc2")).initial(0.0, Estimates.from_ports(inputs)).as_ports()
     unit.initialise(**_declared(unit, inputs))
@@ -237,7 +218,7 @@ def test_fmu_state_round_trip_keeps_the_split_state_and_the_stacked_model(unit):
 def test_nothing_is_commanded_until_the_target_relative_fix(unit):
     """tc_valid false: idle commands (no error, even on idle references); true:
     the law acts."""
-    inputs = _estimates()
+    inputs = start_estimates(SC2)
     refs = Guidance(guidance_config("sc2")).initial(0.0, Estimates.from_ports(inputs)).as_ports()
     refs["r_C_O_ref"] = refs["r_C_O_ref"] + [0.5, 0.0, 0.0]   # the bus 0.5 m off its reference
     unit.initialise(**_declared(unit, inputs), tc_valid=False)

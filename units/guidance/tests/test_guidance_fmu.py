@@ -6,11 +6,10 @@ from fmpy.fmi1 import FMICallException
 
 from proxops.master.conformance import check_fmu
 from proxops.units.build import build_unit
-from proxops.units.common import arm_model
 from proxops.units.common.contract import find_contract
 from proxops.units.common.gnc import Estimates
-from proxops.units.common.tests.fmu_helpers import Driven
-from proxops.units.common.tests.scenario_data import guidance_config, instance_values, loop_case
+from proxops.units.common.tests.fmu_helpers import Driven, driven_instance
+from proxops.units.common.tests.scenario_data import guidance_config, loop_case, start_estimates
 from proxops.units.common.tests.twin_checks import check_fmu_fits_slot
 from proxops.units.guidance.model import Guidance
 
@@ -24,29 +23,11 @@ def fmu():
     return build_unit("guidance")
 
 
-def _driven(fmu, scenario="sc2"):
-    """The FMU with the values the scenario gives its guidance instance."""
-    d = Driven(fmu)
-    for name, value in instance_values(scenario, "guidance").items():
-        d.set(name, value)
-    return d
-
-
 @pytest.fixture
 def unit(fmu):
-    d = _driven(fmu)
+    d = driven_instance(fmu, "sc2", "guidance")
     yield d
     d.close()
-
-
-def _estimates(sc=SC2, w_TO_T=(0.0, 0.0, 0.0)):
-    r_G, q_G = arm_model.grasp_point_O(sc.target, sc.r_T_O0, sc.q_O_T0)
-    z = [0.0, 0.0, 0.0]
-    return dict(r_C_O_est=sc.r_C_O0.tolist(), v_C_O_est=z, q_O_C_est=sc.q_O_C0.tolist(),
-                w_CO_C_est=z, r_T_O_est=sc.r_T_O0.tolist(), v_T_O_est=z,
-                q_O_T_est=sc.q_O_T0.tolist(), w_TO_T_est=list(w_TO_T), r_G_O_est=r_G.tolist(),
-                v_G_O_est=z, q_O_G_est=q_G.tolist(), w_GO_G_est=z,
-                q_est=sc.q0_rad.tolist(), qd_est=[0.0] * 7)
 
 
 def test_fits_the_guidance_slot_and_validates(fmu):
@@ -62,9 +43,9 @@ def test_passes_the_slot_conformance_check(fmu):
 @pytest.mark.parametrize("preset,dt", [("sc2", 0.02), ("sc1", 0.05)])
 def test_fmu_references_are_the_python_guidances(fmu, preset, dt):
     sc = loop_case(preset)
-    unit = _driven(fmu, preset)
+    unit = driven_instance(fmu, preset, "guidance")
     try:
-        inputs = _estimates(sc, w_TO_T=sc.w_TO_T0.tolist())
+        inputs = start_estimates(sc, w_TO_T=sc.w_TO_T0.tolist())
         unit.initialise(**inputs)
         gd = Guidance(guidance_config(preset))
         est = Estimates.from_ports(inputs)
@@ -84,7 +65,7 @@ def test_fmu_references_are_the_python_guidances(fmu, preset, dt):
 def test_phases_and_gripper_follow_the_timeline(unit):
     for name, value in (("t_point_s", 0.2), ("t_grasp_s", 0.4), ("capture_duration_s", 0.2)):
         unit.set(name, value)
-    unit.initialise(**_estimates())
+    unit.initialise(**start_estimates(SC2))
     seen = []
     for k in range(8):
         unit.step(0.1 * k, 0.1)
@@ -97,7 +78,7 @@ def test_phases_and_gripper_follow_the_timeline(unit):
 def test_post_capture_holds_the_bus_where_it_is_at_the_switch(unit):
     for name, value in (("t_point_s", 0.2), ("t_grasp_s", 0.4), ("capture_duration_s", 0.2)):
         unit.set(name, value)
-    inputs = _estimates()
+    inputs = start_estimates(SC2)
     unit.initialise(**inputs)
     for k in range(5):
         unit.step(0.1 * k, 0.1)
@@ -113,7 +94,7 @@ def test_post_capture_holds_the_bus_where_it_is_at_the_switch(unit):
 
 def test_inconsistent_timeline_is_reported(unit):
     unit.set("t_point_s", 30.0)
-    unit.initialise(**_estimates())
+    unit.initialise(**start_estimates(SC2))
     assert any(status == 3 and "t_point" in msg for status, msg in unit.messages)
 
 
@@ -121,7 +102,7 @@ def test_inconsistent_timeline_is_reported(unit):
                                         ("q_C_A0", [1.0, 0.0, 1.0, 0.0])])
 def test_a_bad_arm_parameter_is_one_line_naming_it(unit, name, value):
     unit.set(name, value)
-    unit.initialise(**_estimates())
+    unit.initialise(**start_estimates(SC2))
     errors = [msg for status, msg in unit.messages if status == 3]
     assert len(errors) == 1 and f"parameter {name}" in errors[0] and "Traceback" not in errors[0]
 
@@ -129,7 +110,7 @@ def test_a_bad_arm_parameter_is_one_line_naming_it(unit, name, value):
 def test_placeholder_arm_runs_and_warns_once_naming_it(fmu):
     bare = Driven(fmu)   # the start values: a placeholder arm
     try:
-        bare.initialise(**_estimates())
+        bare.initialise(**start_estimates(SC2))
         assert not any(status >= 3 for status, _ in bare.messages)
         warnings = [msg for status, msg in bare.messages if status == 1]
         assert len(warnings) == 1 and "arm_lengths_m" in warnings[0]
@@ -138,7 +119,7 @@ def test_placeholder_arm_runs_and_warns_once_naming_it(fmu):
 
 
 def test_initialisation_before_the_estimates_exist_gives_no_reference(unit):
-    inputs = _estimates()
+    inputs = start_estimates(SC2)
     unit.initialise(**dict(inputs, q_O_C_est=[0.0] * 4, q_O_T_est=[0.0] * 4, q_O_G_est=[0.0] * 4))
     assert not any(status >= 3 for status, _ in unit.messages)
     assert unit.get("q_O_C_ref", 4) == [0.0] * 4 and unit.get("grip") == [False]
@@ -150,7 +131,7 @@ def test_initialisation_before_the_estimates_exist_gives_no_reference(unit):
 
 
 def test_non_finite_estimate_is_an_error_naming_the_input(unit):
-    unit.initialise(**_estimates())
+    unit.initialise(**start_estimates(SC2))
     unit.set("r_G_O_est", [float("nan"), 0.0, 0.0])
     with pytest.raises(FMICallException):  # Discard, not Fatal: the instance survives
         unit.step(0.0, 0.02)
@@ -175,7 +156,7 @@ def test_no_reference_until_the_target_relative_fix_then_from_that_estimate(unit
     """Before the navigation's first target-relative fix (tc_valid false) the
     guidance gives "no reference" (zero attitude quaternions); the bus hold is
     taken from the first valid estimate, not from the ones before it."""
-    inputs = _estimates()
+    inputs = start_estimates(SC2)
     unit.initialise(**inputs, tc_valid=False)
     assert unit.get("q_O_C_ref", 4) == [0.0] * 4
     unit.set("r_C_O_est", [-4.0, 1.0, 2.0])          # the GNSS-based estimate, metres off
