@@ -30,3 +30,14 @@ def target_body(scenario: str = SC2):
     p = plant_parameters(scenario)
     return TargetBody(float(p["m_T"]), target_inertia_T(scenario), np.asarray(p["r_G_T"], float),
                       np.asarray(p["q_T_G"], float))
+
+
+def zero_crossing_frequency(t: np.ndarray, y: np.ndarray) -> float:
+    """Mean frequency (Hz) of an oscillation sampled at times t, from its
+    linearly interpolated crossings of the mid-range."""
+    y = y - 0.5 * (y.max() + y.min())
+    s = np.signbit(y)
+    idx = np.nonzero(s[1:] != s[:-1])[0]
+    tc = t[idx] - y[idx] * (t[idx + 1] - t[idx]) / (y[idx + 1] - y[idx])  # linear interpolation
+    assert len(tc) > 4
+    return 1.0 / (2.0 * np.mean(np.diff(tc)))

@@ -9,7 +9,7 @@ import pytest
 from scipy.linalg import eigh
 
 from proxops.units.common.tests.scenario_data import SC1
-from proxops.units.plant.tests.scenario_plant import scenario_plant
+from proxops.units.plant.tests.scenario_plant import scenario_plant, zero_crossing_frequency
 
 FREE = dict(gravity=False, gravity_gradient=False, slosh_enabled=False, w_TO_T0=[0.0, 0.0, 0.0])
 WINGS = dict(m_array=58.0, f_array=0.5, zeta_array=0.0)
@@ -74,3 +74,47 @@ def test_too_heavy_wings_are_one_line(lib):
     plant = scenario_plant(lib, SC1, m_array=1000.0)
     with pytest.raises(RuntimeError, match=r"^m_C \(1900 kg\) must exceed the slosh masses and the two wings"):
         plant.initialize()
+
+
+@pytest.mark.parametrize("family", ["symmetric", "antisymmetric"])
+def test_wing_modes_of_the_free_chaser_in_closed_form(lib, family):
+    """The two wing modes against a hand-derived two-degree-of-freedom model,
+    independent of the plant's CRBA. A wing is a box of mass m, inertia I_cm
+    about its CoM for bending about x_C, CoM d = 5.5 m out from its root at
+    y_r = bus_y/2; I_h = I_cm + m d^2 the hinge inertia, k = I_h (2 pi f_array)^2.
+    With the arm made light (1e-4 kg links) and the slosh frozen the chaser is
+    bus + wings, its CoM at C and its Table 4 totals M, I_xx:
+    * symmetric (tips the same way along z_C, the bus heaves z):
+      T = 1/2 M z'^2 + m d 2 z' theta' + I_h theta'^2 -> w^2 = k / (I_h - 2 m^2 d^2 / M);
+    * antisymmetric (the bus rolls phi about x_C, both hinges bend alike):
+      coupling c = m d (y_r + d) + I_cm, w^2 = k / (I_h - 2 c^2 / I_xx).
+    Rung by the pulses of `proxops bench plant-modes`, undamped."""
+    light = dict(m_link=[1e-4] * 7)
+    plant = _sc1(lib, **WINGS, **light)
+    m, (ax, ay, az) = 58.0, plant.get("array_dim_C")
+    y_r, d = 0.5 * plant.get("bus_dim_C")[1], 0.5 * ay
+    I_cm = m * (ay * ay + az * az) / 12.0
+    I_h = I_cm + m * d * d
+    M, I_xx = plant.get("m_C") + 7e-4, plant.get("I_C_C")[0]
+    if family == "symmetric":
+        force, torque, denominator = [0.0, 0.0, 20.0], [0.0, 0.0, 0.0], I_h - 2 * m * m * d * d / M
+    else:
+        c = m * d * (y_r + d) + I_cm
+        force, torque, denominator = [0.0, 0.0, 0.0], [50.0, 0.0, 0.0], I_h - 2 * c * c / I_xx
+    expected = 0.5 * np.sqrt(I_h / denominator)
+    plant.set("F_C", force)
+    plant.set("tau_C", torque)
+    plant.step(0.5)
+    plant.set("F_C", [0.0, 0.0, 0.0])
+    plant.set("tau_C", [0.0, 0.0, 0.0])
+    dt, theta = 0.01, []
+    for _ in range(4000):
+        plant.step(dt)
+        theta.append(plant.get("theta_array"))
+    theta = np.array(theta)
+    # the two hinges: equal and opposite angles (symmetric), or equal (antisymmetric)
+    sign = -1.0 if family == "symmetric" else 1.0
+    np.testing.assert_allclose(theta[:, 1], sign * theta[:, 0], rtol=0, atol=1e-6 * np.abs(theta).max())
+    assert expected > 0.5
+    t = dt * np.arange(1, len(theta) + 1)
+    assert zero_crossing_frequency(t, theta[:, 0]) == pytest.approx(expected, rel=1e-4)   # measured 2e-10, 2e-8

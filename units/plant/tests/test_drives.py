@@ -1,6 +1,8 @@
 """Harmonic-drive joints (drive_model = 1), each effect in isolation, against
-closed forms built from the plant's own joint-space inertia H (CRBA, itself
-checked against pinocchio in test_dynamics_vs_pinocchio.py).
+closed forms built from pinocchio's joint-space inertia H of the same chaser +
+arm (CRBA at the plant's configuration; in body-frame base coordinates H does
+not depend on the base pose, and its arm block of H^-1 not on how the base's
+six velocities are ordered).
 
 For joint j of the free-floating chaser + arm at rest, a joint torque reaches
 q_j through (H^-1)_jj =: h_j (everything else free), so
@@ -13,11 +15,13 @@ q_j through (H^-1)_jj =: h_j (everything else free), so
     reaches the peak of the friction law, then breaks away.
 Free space (gravity off), slosh and panels frozen: nothing else acts."""
 import numpy as np
+import pinocchio as pin
 import pytest
 from scipy.optimize import minimize_scalar
 from scipy.spatial.transform import Rotation
 
-from proxops.units.plant.tests.scenario_plant import plant_parameters, scenario_plant
+from proxops.units.common import arm_model as am
+from proxops.units.plant.tests.scenario_plant import chaser_body, plant_parameters, scenario_plant, zero_crossing_frequency
 
 FREE = dict(gravity=False, gravity_gradient=False, slosh_enabled=False, flex_enabled=False,
             w_TO_T0=[0.0, 0.0, 0.0])
@@ -26,17 +30,13 @@ J_MOTOR, N, K = 2.14e-5, 100.0, 4700.0
 J_R = N * N * J_MOTOR
 
 
-def _joint_entry(H: np.ndarray, joint: int) -> float:
-    """(H^-1)_jj: the chaser's free joint (6 velocities) comes first, then the arm."""
-    return float(np.linalg.inv(H)[6 + joint, 6 + joint])
-
-
-def _zero_crossing_frequency(t: np.ndarray, y: np.ndarray) -> float:
-    y = y - 0.5 * (y.max() + y.min())
-    s = np.signbit(y)
-    idx = np.nonzero(s[1:] != s[:-1])[0]
-    tc = t[idx] - y[idx] * (t[idx + 1] - t[idx]) / (y[idx + 1] - y[idx])  # linear interpolation
-    return 1.0 / (2.0 * np.mean(np.diff(tc)))
+def _pinocchio_H(plant) -> np.ndarray:
+    """pinocchio's mass matrix of the scenario's chaser + arm (slosh frozen: the
+    rigid Table 4 bus) at the plant's current pose: base [v, w] then the joints."""
+    model = am.build_model(chaser_body(plant_parameters()))
+    q = am.pin_configuration(plant.get("r_C_O"), plant.get("q_O_C"), plant.get("q"))
+    H = pin.crba(model, model.createData(), q)
+    return np.triu(H) + np.triu(H, 1).T
 
 
 def _ring(lib, joint: int, tau_j: float, dt: float, n: int):
@@ -44,7 +44,7 @@ def _ring(lib, joint: int, tau_j: float, dt: float, n: int):
     (c_gear = 0), no friction, fine sub-steps; and the tree's H at rest."""
     plant = scenario_plant(lib, **FREE, **NO_FRICTION, drive_model=1, c_gear=[0.0] * 7, h_int=2e-5)
     plant.initialize()
-    H = plant.crba(plant.state()[:plant.dims()[0]])[:13, :13]   # chaser + arm (the target is a separate tree)
+    H = _pinocchio_H(plant)
     tau = np.zeros(7)
     tau[joint] = tau_j
     plant.set("tau_q", tau)
@@ -95,7 +95,7 @@ def test_wrist_roll_resonance_is_sqrt_k_over_j(lib):
     h77 = float(np.linalg.inv(H)[12, 12])
     f_two_mass = np.sqrt(K * (1.0 / J_R + h77)) / (2.0 * np.pi)
     assert f_two_mass > 200.0
-    assert _zero_crossing_frequency(t, gear[:, 6]) == pytest.approx(f_two_mass, rel=1e-3)
+    assert zero_crossing_frequency(t, gear[:, 6]) == pytest.approx(f_two_mass, rel=1e-3)
     _, f_modes = _linear_gear_torques(H, 6, 0.01, t)
     assert f_modes.max() == pytest.approx(f_two_mass, rel=1e-3)
     # and the lowest gear mode is the rotors against the heavy shoulder side, near sqrt(k/J_r)
@@ -113,7 +113,7 @@ def test_reflected_inertia_slows_the_joint(lib, joint):
     for model in (0, 1):
         plant = scenario_plant(lib, **FREE, **NO_FRICTION, drive_model=model, h_int=2e-4)
         plant.initialize()
-        H = plant.crba(plant.state()[:plant.dims()[0]])[:13, :13]
+        H = _pinocchio_H(plant)
         armature = np.diag([0.0] * 6 + [J_R * model] * 7)
         accel[model] = np.linalg.inv(H + armature)[6 + joint, 6 + joint] * tau_j
         q0 = plant.get("q")[joint]

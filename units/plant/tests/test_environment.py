@@ -6,7 +6,7 @@ import pytest
 
 from proxops.units.common import frames
 from proxops.units.common import quaternion as quat
-from proxops.units.plant.tests.scenario_plant import inertia_matrix, scenario_plant, target_inertia_T
+from proxops.units.plant.tests.scenario_plant import inertia_matrix, plant_parameters, scenario_plant, target_inertia_T
 
 R_ORBIT = frames.R_EARTH + 1210e3
 N = np.sqrt(frames.MU_EARTH / R_ORBIT**3)
@@ -213,6 +213,27 @@ def test_no_solar_pressure_in_the_earth_shadow(lib):
     assert np.all(plant.get("v_T_O") == 0.0)
 
 
+def _box_area(dims, d):
+    """Projected area of a box (edges dims along its axes) seen along the unit direction d."""
+    a, b, c = dims
+    return b * c * abs(d[0]) + a * c * abs(d[1]) + a * b * abs(d[2])
+
+
+def _target_about_com(t, offset_T):
+    """(c_T, I_c): the rigid target's CoM from T and its inertia about it (3x3,
+    T axes), by hand: the bus (its own inertia about its CoM at offset_T from T)
+    and the two thin panel boxes at their centres on +-y_T."""
+    m_p, m_b = t.panel_mass_kg, t.mass_kg - 2 * t.panel_mass_kg
+    y_p = 0.5 * t.bus_dims_m[1] + t.beam_length_m + 0.5 * t.panel_dims_m[1]
+    a, b, c = t.panel_dims_m
+    panel = m_p / 12.0 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b])
+    parts = [(m_b, np.asarray(offset_T, float), t.bus_inertia_T)]
+    parts += [(m_p, np.array([0.0, s * y_p, 0.0]), panel) for s in (1.0, -1.0)]
+    c_T = sum(m * r for m, r, _ in parts) / t.mass_kg
+    I_c = sum(Ic + m * ((r - c_T) @ (r - c_T) * np.eye(3) - np.outer(r - c_T, r - c_T)) for m, r, Ic in parts)
+    return c_T, I_c
+
+
 def test_solar_pressure_torque_from_the_centre_of_pressure(lib):
     """SRP acts at each body's centre of pressure (its box centre: the cannonball
     pressure on a homogeneous box has no moment about the centre). With the
@@ -228,14 +249,81 @@ def test_solar_pressure_torque_from_the_centre_of_pressure(lib):
                        r_Tcom_T=[offset, 0.0, 0.0])
     plant.initialize()
     plant.step(100.0)
-    m_p, m_b = t.panel_mass_kg, t.mass_kg - 2 * t.panel_mass_kg
     F = 4.56e-6 * 1.3 * (1.0 + 2 * 1.0)  # bus face and two panels face-on
-    c_x = m_b * offset / t.mass_kg
-    tau_y = c_x * F                       # -c x F with c along x_T, F along z_T
+    c_T, I_c = _target_about_com(t, [offset, 0.0, 0.0])
+    tau_y = c_T[0] * F                    # -c x F with c along x_T, F along z_T
     d = t.beam_length_m + 0.5 * t.panel_dims_m[1] + 0.5 * t.bus_dims_m[1]
-    I_yy = (t.bus_inertia_T[1, 1] + m_b * (offset - c_x) ** 2
-            + 2 * (m_p * (t.panel_dims_m[0] ** 2 + t.panel_dims_m[2] ** 2) / 12 + m_p * c_x**2))
     assert d > 1.0  # the panels sit far out, yet their moments cancel
     w = plant.get("w_TI_T")
-    assert w[1] == pytest.approx(tau_y * 100.0 / I_yy, rel=1e-3)
+    assert w[1] == pytest.approx(tau_y * 100.0 / I_c[1, 1], rel=1e-3)
     assert abs(w[0]) + abs(w[2]) < 1e-3 * abs(w[1])
+
+
+def test_drag_torque_from_the_centre_of_pressure(lib):
+    """Drag acts, as SRP, at each box's centre: with the target bus CoM off T the
+    flow gives the torque -c x F about the target's CoM c. Closed form at t = 0
+    (free space: the reference point flies straight at its orbital velocity V0,
+    the target at rest on it, not turning): v_rel = V0 - w_E x R0 (co-rotating
+    atmosphere), F = -1/2 rho C_d A |v_rel| v_rel with A the projected area of
+    the bus and both panels along v_rel, and from rest dw = I_c^-1 (-c x F) t.
+    A dense atmosphere (1e-9 kg/m3 at the orbit's altitude) gives a clear
+    spin-up in 2 s, in which the target turns by 1e-3 rad and climbs 16 m
+    (density 6e-5 lower): the closed form holds to 1e-3."""
+    p = plant_parameters()
+    orbit = frames.CircularOrbit(radius_m=frames.R_EARTH + p["orbit_alt"], inclination_rad=p["orbit_inc"],
+                                 raan_rad=p["orbit_raan"], arg_latitude0_rad=p["orbit_u0"])
+    R0, V0 = orbit.state_I(0.0)
+    offset, rho, T = [0.05, -0.04, 0.1], 1e-9, 2.0
+    plant = scenario_plant(lib, gravity=False, **RIGID_TARGET, drag=True, rho_ref=rho, h_ref=p["orbit_alt"],
+                           r_Tcom_T=offset, h_int=0.01)
+    plant.initialize()
+    assert np.all(plant.get("w_TI_T") == 0.0)
+    t = _target(plant)
+    v_rel = V0 - np.cross([0.0, 0.0, plant.get("w_E")], R0)
+    d_T = quat.rotate(quat.conj(quat.mul(_q_I_O(plant), plant.get("q_O_T"))), v_rel / np.linalg.norm(v_rel))
+    area = _box_area(t.bus_dims_m, d_T) + 2 * _box_area(t.panel_dims_m, d_T)
+    F_T = -0.5 * rho * plant.get("C_d") * area * (v_rel @ v_rel) * d_T
+    c_T, I_c = _target_about_com(t, offset)
+    expected = np.linalg.solve(I_c, -np.cross(c_T, F_T)) * T
+    plant.step(T)
+    assert np.linalg.norm(expected) > 1e-4  # a real spin-up (0.05 N of drag, 0.1 m off)
+    np.testing.assert_allclose(plant.get("w_TI_T"), expected, rtol=0, atol=1e-3 * np.linalg.norm(expected))
+
+
+@pytest.mark.parametrize("margin_rad, lit", [(-0.01, False), (0.01, True)])
+def test_earth_shadow_edge_from_the_ephemeris_sun(lib, margin_rad, lit):
+    """The shadow takes the ephemeris Sun (r_sun_I, the Sun the cameras light
+    their scenes with). Oracle: astropy's Sun at 2026-01-01 and the cylinder
+    by hand. A polar reference orbit puts the target at the angle beta from
+    the anti-Sun direction, 0.01 rad inside or outside the cylinder's edge
+    asin(R_E / r) (the plant's Sun is within 1.4e-3 rad of astropy's; in the
+    1 s step the straight free-space flight turns the line of sight by 1e-3
+    rad): in the shadow no pressure at all, in the light the full cannonball
+    push P C_r A / m along -s."""
+    from proxops.units.plant.tests.test_j2_orbit import ASTROPY_SUN_MOON
+    jd = 2461041.5
+    s = np.array(ASTROPY_SUN_MOON[jd][0])
+    s /= np.linalg.norm(s)
+    r = frames.R_EARTH + plant_parameters()["orbit_alt"]
+    beta = np.arcsin(frames.R_EARTH / r) + margin_rad
+    e = np.cross(s, [0.0, 0.0, 1.0])
+    e /= np.linalg.norm(e)
+    u = -np.cos(beta) * s + np.sin(beta) * e      # where the target is, seen from the Earth's centre
+    # polar orbit through u: radial = [cos raan cos u0, sin raan cos u0, sin u0]
+    where = dict(orbit_inc=0.5 * np.pi, orbit_raan=float(np.arctan2(u[1], u[0])),
+                 orbit_u0=float(np.arctan2(u[2], np.hypot(u[0], u[1]))))
+    plant = scenario_plant(lib, gravity=False, **RIGID_TARGET, srp=True, epoch_jd=jd, h_int=0.05, **where)
+    plant.initialize()
+    R0 = plant.get("r_C_I") - quat.rotate(_q_I_O(plant), plant.get("r_C_O"))
+    np.testing.assert_allclose(R0 / np.linalg.norm(R0), u, atol=1e-12)
+    plant.step(1.0)
+    v = plant.get("v_T_O")
+    if not lit:
+        assert np.all(v == 0.0)
+        return
+    t = _target(plant)
+    s_T = quat.rotate(quat.conj(quat.mul(_q_I_O(plant), plant.get("q_O_T"))), s)
+    area = _box_area(t.bus_dims_m, s_T) + 2 * _box_area(t.panel_dims_m, s_T)
+    push = plant.get("P_srp") * plant.get("C_r") * area / t.mass_kg * 1.0
+    assert np.linalg.norm(v) == pytest.approx(push, rel=5e-3)
+    assert quat.rotate(_q_I_O(plant), v) @ s < -0.999 * np.linalg.norm(v)
