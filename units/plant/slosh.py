@@ -22,18 +22,22 @@ SP-106 gives the mode parameters only as curves; we use the cylinder of the
 sphere's radius and volume (height 4R/3), a stated approximation. The plant
 receives m_1 and the 1-g frequency f_1g = sqrt(g0 / L_1) / (2 pi) (the way
 ground-test slosh data are quoted); its Monte Carlo disperses that frequency.
+
+The module holds no spacecraft: :func:`tank_entries` (and ``python -m
+proxops.units.plant.slosh --tank CAPACITY_KG FILL DENSITY``) turns a scenario's
+tanks into the [system.tanks] lines the scenario writes.
 """
 from __future__ import annotations
 
 import math
+import sys
 
 G0 = 9.80665  # m/s^2, standard gravity (the f_slosh reference)
 XI_1 = 1.8412  # first root of J_1'(xi) = 0
 
-# propellant densities (kg/m^3, at about 20 degC): hydrazine 1004 (SC2's
-# monopropellant thrusters); MON-3 1440 and MMH 875 (SC1's bipropellant, one
-# tank each -- an assumption: the paper only says "two spherical tanks sized for
-# 200 kg")
+# propellant densities (kg/m^3, at about 20 degC): hydrazine, MON-3, MMH. Which
+# tank holds what, its capacity and its fill are the scenario's ([system.tanks]
+# and its comment), not this module's.
 RHO_N2H4, RHO_NTO, RHO_MMH = 1004.0, 1440.0, 875.0
 
 
@@ -59,16 +63,32 @@ def spherical_tank_pendulum(capacity_kg: float, fill: float, density: float) -> 
     return out
 
 
-def _tank(r_tank_C, capacity_kg, fill, density):
-    return {"r_tank_C": list(r_tank_C), **spherical_tank_pendulum(capacity_kg, fill, density)}
+def tank_entries(tanks) -> dict:
+    """The ``[system.tanks]`` masses and 1-g frequencies of a scenario's tanks,
+    each (capacity kg, fill fraction, density kg/m^3) a spherical tank: what a
+    scenario writes (with its sources), as ``m_slosh_kg`` and ``f_slosh_Hz``."""
+    modes = [spherical_tank_pendulum(*tank) for tank in tanks]
+    return {"m_slosh_kg": [m["m_slosh"] for m in modes], "f_slosh_Hz": [m["f_slosh"] for m in modes]}
 
 
-# SC2: one hydrazine tank, half full (§2.4: 127 kg of propellant left, "half of
-# the capacity of the tanks"), so 254 kg capacity. Placed 0.35 m below the bus
-# centre along +z_C (assumed layout: the arm sits on +x_C and the body camera
-# looks along +x_C; a tank off the CoM makes slosh exert torque, which the
-# paper's error budget shows).
-SC2_SLOSH = (_tank([0.0, 0.0, 0.35], 254.0, 0.5, RHO_N2H4),)
-# SC1: two tanks of 200 kg capacity, 100 kg each (§2.3), at +-0.5 m along y_C
-# (the layout already in the SC1 scenario).
-SC1_SLOSH = (_tank([0.0, 0.5, 0.0], 200.0, 0.5, RHO_NTO), _tank([0.0, -0.5, 0.0], 200.0, 0.5, RHO_MMH))
+def main(argv: list[str] | None = None) -> int:
+    """``python -m proxops.units.plant.slosh --tank CAPACITY_KG FILL DENSITY [--tank ...]``:
+    prints the [system.tanks] lines of those tanks."""
+    import argparse
+    ap = argparse.ArgumentParser(prog="python -m proxops.units.plant.slosh", description=main.__doc__.splitlines()[0])
+    ap.add_argument("--tank", nargs=3, type=float, action="append", required=True,
+                    metavar=("CAPACITY_KG", "FILL", "DENSITY_KG_M3"),
+                    help=f"one spherical tank (densities: hydrazine {RHO_N2H4:g}, MON-3 {RHO_NTO:g}, MMH {RHO_MMH:g})")
+    args = ap.parse_args(argv)
+    try:
+        entries = tank_entries(args.tank)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    for key, values in entries.items():
+        print(f"{key} = [{', '.join(repr(v) for v in values)}]")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -12,8 +12,9 @@ by the bus's recoil for a heavy one. The bob's 1e-4 m L^2 inertia changes omega 
 import numpy as np
 import pytest
 
+from proxops.units.common.tests.scenario_data import SC1, SC2
 from proxops.units.plant import slosh
-from proxops.units.plant.tests.scenario_plant import scenario_plant
+from proxops.units.plant.tests.scenario_plant import plant_parameters, scenario_plant
 
 G0 = 9.80665
 M_BUS = 372.0
@@ -57,8 +58,8 @@ def test_light_pendulum_swings_at_sqrt_a_over_L(lib, F):
 
 
 def test_heavy_pendulum_with_the_bus_recoil(lib):
-    """The SC2 tank's first-mode mass (73 kg): 11 % above sqrt(a/L), as the oracle says."""
-    m_s = slosh.SC2_SLOSH[0]["m_slosh"]
+    """The SC2 tank's first-mode mass (73 kg, its scenario's): 11 % above sqrt(a/L), as the oracle says."""
+    m_s = plant_parameters(SC2)["m_slosh"][0]
     F = 20.0
     y, _, L, M_tot, _ = cart_pendulum(lib, m_s, F)
     expected = np.sqrt(F / ((M_tot - m_s) * L)) / (2 * np.pi)
@@ -105,7 +106,32 @@ def test_equivalent_pendulum_of_a_half_full_tank():
     deep = slosh.cylinder_pendulum(0.4, 40.0, 1000.0)
     assert G0 / deep["L_slosh"] == pytest.approx(G0 * 1.8412 / 0.4, rel=1e-9)
     assert deep["m_slosh"] / 1000.0 == pytest.approx(2 * 0.4 / (1.8412 * (1.8412**2 - 1) * 40.0), rel=1e-9)
-    t = slosh.SC2_SLOSH[0]
+    t = slosh.spherical_tank_pendulum(254.0, 0.5, slosh.RHO_N2H4)   # SC2's tank (§2.4)
     assert t["R_tank"] == pytest.approx((3 * 254.0 / 1004.0 / (4 * np.pi)) ** (1 / 3))
     assert 0.4 < t["m_slosh"] / 127.0 < 0.7 and t["L_slosh"] < t["R_tank"]
-    assert np.linalg.norm(t["r_tank_C"]) > 0.1  # off the CoM: slosh exerts torque on the bus
+
+
+@pytest.mark.parametrize("scenario, tanks", [
+    (SC2, [(254.0, 0.5, slosh.RHO_N2H4)]),                                 # §2.4: 127 kg left, half the capacity
+    (SC1, [(200.0, 0.5, slosh.RHO_NTO), (200.0, 0.5, slosh.RHO_MMH)]),     # §2.3: two tanks sized for 200 kg
+])
+def test_the_scenarios_tanks_are_these_pendulums(scenario, tanks):
+    """Each scenario's [system.tanks] masses and 1-g frequencies are slosh.py's
+    pendulums of the tanks its comment states (capacity, fill, propellant), and
+    the tanks sit off the CoM, so slosh exerts torque on the bus."""
+    p = plant_parameters(scenario)
+    expected = slosh.tank_entries(tanks)
+    n = len(tanks)
+    assert p["n_tanks"] == n
+    assert list(p["m_slosh"][:n]) == pytest.approx(expected["m_slosh_kg"], rel=1e-12)
+    assert list(p["f_slosh"][:n]) == pytest.approx(expected["f_slosh_Hz"], rel=1e-12)
+    assert np.linalg.norm(p["r_tank1_C"]) > 0.1
+
+
+def test_the_tool_prints_a_scenarios_tank_lines(capsys):
+    assert slosh.main(["--tank", "254", "0.5", str(slosh.RHO_N2H4)]) == 0
+    expected = slosh.tank_entries([(254.0, 0.5, slosh.RHO_N2H4)])
+    assert capsys.readouterr().out.splitlines() == [
+        f"m_slosh_kg = [{expected['m_slosh_kg'][0]!r}]", f"f_slosh_Hz = [{expected['f_slosh_Hz'][0]!r}]"]
+    assert slosh.main(["--tank", "254", "1.5", "1004"]) == 2
+    assert capsys.readouterr().err == "error: fill fraction must be in (0, 1], got 1.5\n"
