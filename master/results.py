@@ -190,11 +190,23 @@ class Reasons:
                         for e in entries}
 
         self.unexplained = []   # (scenario, kind, metric, source) beyond 3x with no reason
+        self._noted = set()     # (scenario, source, text) of the notes shown so far
 
     def get(self, scenario, kind, metric, source=None) -> str | None:
         """The reason for this metric, else the one for every metric of the kind/source."""
         key = (scenario, kind, metric, source)
         return self._by_key.get(key, self._by_key.get((scenario, kind, None, source)))
+
+    def note(self, scenario, metric, source) -> str:
+        """The note cell of an error-budget row the paper has no order for: the
+        reason once per source and table, then a pointer to it."""
+        text = self.get(scenario, "eb", metric, source)
+        if text is None:
+            return ""
+        if (scenario, source, text) in self._noted:
+            return "note: as for its first metric above"
+        self._noted.add((scenario, source, text))
+        return f"note: {text}"
 
     def flag(self, status: str, ratio, scenario, kind, metric, source=None) -> str:
         """The verdict cell; a miss without a recorded reason is noted in ``unexplained``."""
@@ -372,8 +384,7 @@ def _eb_row(label, metric, src, row, paper_entry, reasons, scenario):
     name = src if row is None or row.get("baseline", "benchmark") == "benchmark" else \
         f"{src} (minus {row['baseline']})"
     if paper_entry is None:
-        note = reasons.get(scenario, "eb", metric, src)
-        return f"| {label} | {name} | {ours} | — | {f'note: {note}' if note else ''} |"
+        return f"| {label} | {name} | {ours} | — | {reasons.note(scenario, metric, src)} |"
     order = paper_entry["order"]
     status, ratio = verdict_order(dev, order)
     return (f"| {label} | {name} | {ours} | 10^{order} ({paper_entry.get('paper_source', src)}) | "

@@ -281,3 +281,5 @@ def test_a_reason_for_a_row_the_paper_has_no_order_for_is_a_note(campaign_output
     page = results.write_page(config, root=campaign_outputs).read_text()
     assert _row(page, "| GNSS |", "0 (—)").endswith("| — | note: unused by construction |")
     assert _row(page, "| Attitude error", "| thrusters |").endswith("| within 3× (×2) |")
+    # the same note on the source's next metric points back to it
+    assert _row(page, "| GNSS |", "0 (—)", "as for its first metric above")
