@@ -158,18 +158,18 @@ int cfmu_set(cfmu_t *g, const unsigned *vr, size_t nvr, char kind, const double 
     return access_values(g, vr, nvr, kind, NULL, NULL, real, integer, n, 1);
 }
 
-#define EACH_SCALAR(call)                                          \
-    for (size_t i = 0; i < nvr; i++) {                             \
-        int st_ = (call);                                          \
-        if (st_ >= CFMU_ERROR) return st_;                         \
-    }                                                              \
-    return CFMU_OK
+/* `first` (init_mode_outputs for a get, before_set for a set), then `call` for each i */
+#define EACH_SCALAR(first, call)                                   \
+    do {                                                           \
+        int st_ = (first);                                         \
+        for (size_t i = 0; i < nvr && st_ < CFMU_ERROR; i++)       \
+            st_ = (call);                                          \
+        return st_ >= CFMU_ERROR ? st_ : CFMU_OK;                  \
+    } while (0)
 
 int cfmu_get_strings(cfmu_t *g, const unsigned *vr, size_t nvr, const char **values) {
 #ifdef MODEL_STRINGS
-    int st = init_mode_outputs(g);
-    if (st >= CFMU_ERROR) return st;
-    EACH_SCALAR(model_get_string(g, vr[i], &values[i]));
+    EACH_SCALAR(init_mode_outputs(g), model_get_string(g, vr[i], &values[i]));
 #else
     (void)vr; (void)values;
     return no_variables(g, "String", nvr);
@@ -178,9 +178,7 @@ int cfmu_get_strings(cfmu_t *g, const unsigned *vr, size_t nvr, const char **val
 
 int cfmu_set_strings(cfmu_t *g, const unsigned *vr, size_t nvr, const char *const *values) {
 #ifdef MODEL_STRINGS
-    int st = before_set(g);
-    if (st >= CFMU_ERROR) return st;
-    EACH_SCALAR(model_set_string(g, vr[i], values[i] ? values[i] : ""));
+    EACH_SCALAR(before_set(g), model_set_string(g, vr[i], values[i] ? values[i] : ""));
 #else
     (void)vr; (void)values;
     return no_variables(g, "String", nvr);
@@ -189,9 +187,7 @@ int cfmu_set_strings(cfmu_t *g, const unsigned *vr, size_t nvr, const char *cons
 
 int cfmu_get_binaries(cfmu_t *g, const unsigned *vr, size_t nvr, size_t *sizes, const unsigned char **values) {
 #ifdef MODEL_BINARIES
-    int st = init_mode_outputs(g);
-    if (st >= CFMU_ERROR) return st;
-    EACH_SCALAR(model_get_binary(g, vr[i], &values[i], &sizes[i]));
+    EACH_SCALAR(init_mode_outputs(g), model_get_binary(g, vr[i], &values[i], &sizes[i]));
 #else
     (void)vr; (void)sizes; (void)values;
     return no_variables(g, "Binary", nvr);
@@ -200,9 +196,7 @@ int cfmu_get_binaries(cfmu_t *g, const unsigned *vr, size_t nvr, size_t *sizes, 
 
 int cfmu_set_binaries(cfmu_t *g, const unsigned *vr, size_t nvr, const size_t *sizes, const unsigned char *const *values) {
 #ifdef MODEL_BINARIES
-    int st = before_set(g);
-    if (st >= CFMU_ERROR) return st;
-    EACH_SCALAR(model_set_binary(g, vr[i], values[i], sizes[i]));
+    EACH_SCALAR(before_set(g), model_set_binary(g, vr[i], values[i], sizes[i]));
 #else
     (void)vr; (void)sizes; (void)values;
     return no_variables(g, "Binary", nvr);
@@ -211,9 +205,7 @@ int cfmu_set_binaries(cfmu_t *g, const unsigned *vr, size_t nvr, const size_t *s
 
 int cfmu_get_uint64(cfmu_t *g, const unsigned *vr, size_t nvr, unsigned long long *values) {
 #ifdef MODEL_UINT64
-    int st = init_mode_outputs(g);
-    if (st >= CFMU_ERROR) return st;
-    EACH_SCALAR(model_get_uint64(g, vr[i], &values[i]));
+    EACH_SCALAR(init_mode_outputs(g), model_get_uint64(g, vr[i], &values[i]));
 #else
     (void)vr; (void)values;
     return no_variables(g, "UInt64", nvr);
@@ -222,9 +214,7 @@ int cfmu_get_uint64(cfmu_t *g, const unsigned *vr, size_t nvr, unsigned long lon
 
 int cfmu_set_uint64(cfmu_t *g, const unsigned *vr, size_t nvr, const unsigned long long *values) {
 #ifdef MODEL_UINT64
-    int st = before_set(g);
-    if (st >= CFMU_ERROR) return st;
-    EACH_SCALAR(model_set_uint64(g, vr[i], values[i]));
+    EACH_SCALAR(before_set(g), model_set_uint64(g, vr[i], values[i]));
 #else
     (void)vr; (void)values;
     return no_variables(g, "UInt64", nvr);
