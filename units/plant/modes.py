@@ -134,20 +134,33 @@ def joint_modes(lib, params: dict, duration=1.0, dt=1e-4) -> list[dict]:
     return out
 
 
-# the surveys: each scenario's plant under a thrust of the order of its thrusters'
-# (SC2: 1 N class, SC1: 10 N class, two firing)
-SURVEYS = {"sc2-leo": 2.0, "sc1-geo": 20.0}
+# the paper's two scenarios, surveyed when none is given
+SURVEYS = ("sc2-leo", "sc1-geo")
+FIRING = 2   # the slosh survey's thrust: two of the scenario's thrusters firing
+
+
+def survey_force(compose, scenario: str) -> float:
+    """Thrust along x_C for the slosh survey, N: FIRING x the scenario's thruster
+    (its thrusters instance's thrust_N), or one error line naming what is missing."""
+    try:
+        thrust = from_scenario(compose, scenario, "thrusters").get("thrust_N")
+    except ValueError as exc:
+        raise SystemExit(f"error: {exc}; give the slosh survey's thrust with --force") from None
+    if thrust is None:
+        raise SystemExit(f"error: {scenario}: the thrusters instance has no parameter thrust_N; "
+                         "give the slosh survey's thrust with --force")
+    return FIRING * float(thrust)
 
 
 def main(argv=None, compose=None) -> int:
     ap = argparse.ArgumentParser(prog="proxops bench plant-modes", description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", action="append", help=f"scenario(s) (default: {', '.join(SURVEYS)})")
     ap.add_argument("--force", type=float, help="thrust along x_C for the slosh survey, N "
-                                                "(default: 2 for sc2-leo, 20 for sc1-geo, else 2)")
+                                                f"(default: {FIRING} x the scenario's thrusters' thrust_N)")
     args = ap.parse_args(argv)
     lib = load_library()
     for name in args.scenario or list(SURVEYS):
-        force = args.force or SURVEYS.get(name, 2.0)
+        force = args.force or survey_force(compose, name)
         scenario = from_scenario(compose, name, "plant")
         params = scenario   # FREE switches the environment off
         panels = panel_modes(lib, params)
