@@ -18,10 +18,17 @@ not mix in) and reads its frequency off the zero crossings of the response:
   next to sqrt(k/J_r) (link side clamped) and the two-mass sqrt(k (1/J_r +
   (H^-1)_jj)) (the other joints locked).
 
+The joints stay as the scenario has them in the first three surveys: with the
+nominal runs' harmonic drives (drive_model 1) the unpowered arm sticks in its
+gears' friction, as the drives' position loop holds it in the runs, and the
+sub-step is the scenario's (the plant refuses one too coarse for the gear
+modes); with ideal joints the arm swings freely.
+
 The numbers go into units/plant/README.md ("In-situ modes")."""
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 
@@ -30,6 +37,18 @@ from proxops.units.plant.cmodel import DebugPlant, load_library
 
 FREE = dict(gravity=False, gravity_gradient=False, j2=False, third_body=False, srp=False, drag=False,
             w_TO_T0=[0.0, 0.0, 0.0])
+
+
+def _survey_plant(lib, params: dict, h_int: float, **overrides) -> DebugPlant:
+    """The scenario's plant in free space, initialised, sub-stepped at ``h_int``
+    (or at the scenario's own sub-step where that is finer and the harmonic
+    drives are on: their gear modes, 24-220 Hz, need it, and the plant refuses
+    a coarser one)."""
+    if int(params.get("drive_model", 0)) == 1:
+        h_int = min(h_int, float(params.get("h_int", 1e-3)))
+    plant = DebugPlant(lib, **{**params, **FREE, **overrides, "h_int": h_int})
+    plant.initialize()
+    return plant
 
 
 def _frequency(samples: np.ndarray, dt: float) -> float:
@@ -43,9 +62,7 @@ def _frequency(samples: np.ndarray, dt: float) -> float:
 def panel_modes(lib, params: dict, duration=20.0, dt=0.01) -> dict:
     out = {}
     for name, theta in (("symmetric", [0.01, -0.01]), ("antisymmetric", [0.01, 0.01])):
-        plant = DebugPlant(lib, **{**params, **FREE, "slosh_enabled": False, "theta_flex0": theta,
-                                   "h_int": 0.002})
-        plant.initialize()
+        plant = _survey_plant(lib, params, 0.002, slosh_enabled=False, theta_flex0=theta)
         out[name] = _ringing_frequency(plant, "theta_flex", duration, dt)
     return out
 
@@ -63,8 +80,7 @@ def array_modes(lib, params: dict, duration=40.0, dt=0.01) -> dict:
     out = {}
     for name, force, torque in (("symmetric", [0.0, 0.0, 20.0], [0.0, 0.0, 0.0]),
                                 ("antisymmetric", [0.0, 0.0, 0.0], [50.0, 0.0, 0.0])):
-        plant = DebugPlant(lib, **{**params, **FREE, "slosh_enabled": False, "h_int": 0.002})
-        plant.initialize()
+        plant = _survey_plant(lib, params, 0.002, slosh_enabled=False)
         plant.set("F_C", force)
         plant.set("tau_C", torque)
         plant.step(0.5)
@@ -83,9 +99,7 @@ def slosh_modes(lib, params: dict, force_N: float, duration=400.0, dt=0.1) -> li
         d0 += [-np.cos(0.1), np.sin(0.1), 0.0]
     d0 += [-1.0, 0.0, 0.0] * (2 - n)
     # the target far away: the chaser's thrust moves it, the target must not be hit
-    plant = DebugPlant(lib, **{**params, **FREE, "flex_enabled": False, "d_slosh0_C": d0, "h_int": 0.01,
-                               "r_T_O0": [200.0, 0.0, 0.0]})
-    plant.initialize()
+    plant = _survey_plant(lib, params, 0.01, flex_enabled=False, d_slosh0_C=d0, r_T_O0=[200.0, 0.0, 0.0])
     plant.set("F_C", [force_N, 0.0, 0.0])
     u, f_now = [], []
     for _ in range(int(duration / dt)):
@@ -161,20 +175,28 @@ def main(argv=None, compose=None) -> int:
     lib = load_library()
     for name in args.scenario or list(SURVEYS):
         force = args.force or survey_force(compose, name)
-        scenario = from_scenario(compose, name, "plant")
-        params = scenario   # FREE switches the environment off
-        panels = panel_modes(lib, params)
-        print(f"{name}: panels f_flex = {params['f_flex']} Hz (cantilevered) -> symmetric "
-              f"{panels['symmetric']:.3f} Hz, antisymmetric {panels['antisymmetric']:.3f} Hz")
-        if params.get("m_array", 0.0) > 0.0:
-            wings = array_modes(lib, params)
-            print(f"{name}: chaser wings f_array = {params['f_array']} Hz (cantilevered) -> symmetric "
-                  f"{wings['symmetric']:.3f} Hz, antisymmetric {wings['antisymmetric']:.3f} Hz")
-        for k, m in enumerate(slosh_modes(lib, params, force)):
-            print(f"{name}: slosh tank {k + 1} ({m['f_1g_Hz']:.3f} Hz at 1 g) under {force} N along x_C: "
-                  f"sqrt(a/L) = {m['sqrt_a_over_L_Hz']:.4f} Hz, measured {m['measured_Hz']:.4f} Hz")
-        for j, m in enumerate(joint_modes(lib, params)):
-            print(f"{name}: gear of joint {j + 1}: sqrt(k/J_r) = {m['clamped_Hz']:.1f} Hz, two-mass "
-                  f"{m['two_mass_Hz']:.1f} Hz, measured {m['measured_Hz']:.1f} Hz")
-
+        params = from_scenario(compose, name, "plant")   # FREE switches the environment off
+        try:
+            _survey(lib, name, params, force)
+        except RuntimeError as exc:   # the plant refused a parameter: its one line
+            print(f"error: {name}: plant: {exc}", file=sys.stderr)
+            return 1
     return 0
+
+
+def _survey(lib, name: str, params: dict, force: float) -> None:
+    joints = "harmonic drives" if int(params.get("drive_model", 0)) == 1 else "ideal joints"
+    print(f"{name}: arm on {joints} in the panel, wing and slosh surveys")
+    panels = panel_modes(lib, params)
+    print(f"{name}: panels f_flex = {params['f_flex']} Hz (cantilevered) -> symmetric "
+          f"{panels['symmetric']:.3f} Hz, antisymmetric {panels['antisymmetric']:.3f} Hz")
+    if params.get("m_array", 0.0) > 0.0:
+        wings = array_modes(lib, params)
+        print(f"{name}: chaser wings f_array = {params['f_array']} Hz (cantilevered) -> symmetric "
+              f"{wings['symmetric']:.3f} Hz, antisymmetric {wings['antisymmetric']:.3f} Hz")
+    for k, m in enumerate(slosh_modes(lib, params, force)):
+        print(f"{name}: slosh tank {k + 1} ({m['f_1g_Hz']:.3f} Hz at 1 g) under {force} N along x_C: "
+              f"sqrt(a/L) = {m['sqrt_a_over_L_Hz']:.4f} Hz, measured {m['measured_Hz']:.4f} Hz")
+    for j, m in enumerate(joint_modes(lib, params)):
+        print(f"{name}: gear of joint {j + 1}: sqrt(k/J_r) = {m['clamped_Hz']:.1f} Hz, two-mass "
+              f"{m['two_mass_Hz']:.1f} Hz, measured {m['measured_Hz']:.1f} Hz")
