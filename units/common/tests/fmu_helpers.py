@@ -75,6 +75,28 @@ class Driven:
             shutil.rmtree(self.dir, ignore_errors=True)
 
 
+def fmu_fixtures(unit_name: str, scenario: str | None = None, instance: str | None = None):
+    """The two fixtures a unit's FMU tests share, assigned at module level as
+    ``fmu, unit = fmu_fixtures(...)``: ``fmu``, the unit built once per module,
+    and ``unit``, a fresh instance per test (with the values ``scenario`` gives
+    its ``instance``, if named: :func:`driven_instance`), closed after it."""
+    import pytest
+
+    from proxops.units.build import build_unit
+
+    @pytest.fixture(scope="module", name="fmu")
+    def built():
+        return build_unit(unit_name)
+
+    @pytest.fixture(name="unit")
+    def instance_of(fmu):
+        d = Driven(fmu) if scenario is None else driven_instance(fmu, scenario, instance)
+        yield d
+        d.close()
+
+    return built, instance_of
+
+
 def driven_instance(fmu_path, scenario: str, instance: str) -> Driven:
     """The FMU with the values scenario ``scenario`` ('sc1', 'sc2') gives its
     instance ``instance`` (parameters and tuning) set, not yet initialised."""
@@ -121,3 +143,12 @@ def passthrough_trace(fmu_path, mapping: dict, sizes: dict, n_steps=5, dt=0.01, 
     finally:
         d.close()
     return sent, received
+
+
+def assert_passes_through(fmu_path, mapping: dict, sizes: dict, **trace_options):
+    """Every output of ``mapping`` (input name -> output name) equals its input bit
+    for bit at every communication point of a :func:`passthrough_trace`."""
+    sent, received = passthrough_trace(fmu_path, mapping, sizes, **trace_options)
+    for k, (values, outputs) in enumerate(zip(sent, received)):
+        for inp, out in mapping.items():
+            assert outputs[out] == values[inp].tolist(), (k, inp, out)

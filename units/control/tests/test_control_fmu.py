@@ -4,9 +4,8 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from proxops.units.build import build_unit
 from proxops.units.common.gnc import Estimates
-from proxops.units.common.tests.fmu_helpers import Driven, driven_instance
+from proxops.units.common.tests.fmu_helpers import Driven, driven_instance, fmu_fixtures
 from proxops.units.common.tests.scenario_data import (controller_config, guidance_config, loop_case,
                                                       start_estimates)
 from proxops.units.common.tests.twin_checks import check_fmu_fits_slot
@@ -18,16 +17,7 @@ SC2 = loop_case("sc2")   # scenarios/sc2_leo.toml
 COMMANDS = (("F_cmd_C", 3), ("tau_cmd_C", 3), ("tau_rw_cmd_C", 3), ("tau_q_cmd", 7), ("M_cmd_C", 3))
 
 
-@pytest.fixture(scope="module")
-def fmu():
-    return build_unit("control")
-
-
-@pytest.fixture
-def unit(fmu):
-    d = driven_instance(fmu, "sc2", "control")
-    yield d
-    d.close()
+fmu, unit = fmu_fixtures("control", "sc2", "control")
 
 
 def _declared(unit, values: dict) -> dict:
@@ -145,26 +135,18 @@ def test_a_release_threshold_above_the_engage_threshold_is_reported_by_name(unit
     assert any(status == 3 and "thr_torque_off_Nm" in msg for status, msg in unit.messages)
 
 
-def test_non_finite_estimate_is_an_error_naming_the_input(unit):
+@pytest.mark.parametrize("name,value,named", [("qd_est", [float("nan")] + [0.0] * 6, "qd_est"),
+                                              ("phase", 7, "'phase'")])
+def test_a_bad_input_is_an_error_naming_it(unit, name, value, named):
+    """A non-finite estimate, an unknown phase."""
     inputs = start_estimates(SC2)
     unit.initialise(**_declared(unit, inputs))
     _set_refs(unit, Guidance(guidance_config("sc2")).initial(
         0.0, Estimates.from_ports(inputs)).as_ports())
-    unit.set("qd_est", [float("nan")] + [0.0] * 6)
+    unit.set(name, value)
     with pytest.raises(FMICallException):  # Discard, not Fatal: the instance survives
         unit.step(0.0, 0.02)
-    assert any(status == 3 and "qd_est" in msg for status, msg in unit.messages)
-
-
-def test_unknown_phase_is_an_error_naming_the_input(unit):
-    inputs = start_estimates(SC2)
-    unit.initialise(**_declared(unit, inputs))
-    _set_refs(unit, Guidance(guidance_config("sc2")).initial(
-        0.0, Estimates.from_ports(inputs)).as_ports())
-    unit.set("phase", 7)
-    with pytest.raises(FMICallException):
-        unit.step(0.0, 0.02)
-    assert any(status == 3 and "'phase'" in msg for status, msg in unit.messages)
+    assert any(status == 3 and named in msg for status, msg in unit.messages)
 
 
 def test_initialisation_before_the_references_exist_is_not_an_error(unit):

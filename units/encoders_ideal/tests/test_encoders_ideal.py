@@ -1,7 +1,7 @@
 import pytest
 
 from proxops.units.build import build_unit
-from proxops.units.common.tests.fmu_helpers import passthrough_trace
+from proxops.units.common.tests.fmu_helpers import assert_passes_through
 from proxops.units.common.tests.twin_checks import check_fmu_fits_slot
 
 MAPPING = {"q": "q_meas", "qd": "qd_meas"}
@@ -18,7 +18,4 @@ def test_fits_the_encoders_slot(fmu):
 
 
 def test_truth_passes_through_exactly_from_time_zero(fmu):
-    sent, received = passthrough_trace(fmu, MAPPING, SIZES, seed=2)
-    for values, outputs in zip(sent, received):
-        for inp, out in MAPPING.items():
-            assert outputs[out] == values[inp].tolist()
+    assert_passes_through(fmu, MAPPING, SIZES, seed=2)

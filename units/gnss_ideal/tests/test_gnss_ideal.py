@@ -1,7 +1,7 @@
 import pytest
 
 from proxops.units.build import build_unit
-from proxops.units.common.tests.fmu_helpers import Driven, passthrough_trace
+from proxops.units.common.tests.fmu_helpers import Driven, assert_passes_through
 from proxops.units.common.tests.twin_checks import check_fmu_fits_slot
 
 MAPPING = {"r_C_I": "r_C_I_meas", "v_C_I": "v_C_I_meas"}
@@ -18,10 +18,7 @@ def test_fits_the_gnss_slot(fmu):
 
 
 def test_truth_passes_through_exactly_from_time_zero(fmu):
-    sent, received = passthrough_trace(fmu, MAPPING, SIZES, dt=1.0, seed=4)
-    for values, outputs in zip(sent, received):
-        for inp, out in MAPPING.items():
-            assert outputs[out] == values[inp].tolist()
+    assert_passes_through(fmu, MAPPING, SIZES, dt=1.0, seed=4)
 
 
 def test_fix_is_always_valid_and_tagged_with_the_time_of_its_truth(fmu):

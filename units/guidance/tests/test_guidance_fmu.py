@@ -4,13 +4,11 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from proxops.master.conformance import check_fmu
-from proxops.units.build import build_unit
 from proxops.units.common.contract import find_contract
 from proxops.units.common.gnc import Estimates
-from proxops.units.common.tests.fmu_helpers import Driven, driven_instance
+from proxops.units.common.tests.fmu_helpers import Driven, driven_instance, fmu_fixtures
 from proxops.units.common.tests.scenario_data import guidance_config, loop_case, start_estimates
-from proxops.units.common.tests.twin_checks import check_fmu_fits_slot
+from proxops.units.common.tests.twin_checks import assert_conforms, check_fmu_fits_slot, check_test_slave
 from proxops.units.guidance.model import Guidance
 
 SC2 = loop_case("sc2")   # scenarios/sc2_leo.toml
@@ -18,16 +16,7 @@ SC2 = loop_case("sc2")   # scenarios/sc2_leo.toml
 OUTPUTS = [(p.name, p.size) for p in find_contract("guidance").outputs]
 
 
-@pytest.fixture(scope="module")
-def fmu():
-    return build_unit("guidance")
-
-
-@pytest.fixture
-def unit(fmu):
-    d = driven_instance(fmu, "sc2", "guidance")
-    yield d
-    d.close()
+fmu, unit = fmu_fixtures("guidance", "sc2", "guidance")
 
 
 def test_fits_the_guidance_slot_and_validates(fmu):
@@ -35,9 +24,7 @@ def test_fits_the_guidance_slot_and_validates(fmu):
 
 
 def test_passes_the_slot_conformance_check(fmu):
-    report = check_fmu(fmu, slot_contract="guidance")
-    assert report.passed, [f"{f.rule}: {f.message}" for f in report.failures]
-    assert "behaviour" in report.checks_run and "SLOT-BEHAVIOUR" in report.rule_ids()
+    assert_conforms(fmu, "guidance")
 
 
 @pytest.mark.parametrize("preset,dt", [("sc2", 0.02), ("sc1", 0.05)])
@@ -139,13 +126,8 @@ def test_non_finite_estimate_is_an_error_naming_the_input(unit):
 
 
 def test_behaviour_checks_catch_a_wayward_guidance(tmp_path):
-    from proxops.units import build
-    from proxops.units.common.contract import UnitManifest
-    manifest = UnitManifest(name="wayward_guidance", slot="guidance", kind="pythonfmu",
-                            directory=tmp_path,
-                            slave="proxops.units.guidance.tests.wayward_slave:WaywardGuidanceSlave")
-    fmu = build.build_manifest(manifest, tmp_path)[0][0]
-    report = check_fmu(fmu, slot_contract="guidance")
+    report = check_test_slave(tmp_path, "wayward_guidance", "guidance",
+                              "proxops.units.guidance.tests.wayward_slave:WaywardGuidanceSlave")
     failed = [f.message for f in report.failures]
     assert not report.passed
     assert any("holds_the_rest_pose" in m and "joints" in m for m in failed), failed

@@ -1,7 +1,7 @@
 import pytest
 
 from proxops.units.build import build_unit
-from proxops.units.common.tests.fmu_helpers import passthrough_trace
+from proxops.units.common.tests.fmu_helpers import assert_passes_through
 from proxops.units.common.tests.twin_checks import check_fmu_fits_slot
 
 
@@ -15,7 +15,4 @@ def test_fits_the_joint_motors_slot(fmu):
 
 
 def test_commanded_torque_is_delivered_exactly_and_qd_is_ignored(fmu):
-    sent, received = passthrough_trace(fmu, {"tau_q_cmd": "tau_q"}, {"tau_q_cmd": 7, "qd": 7},
-                                       seed=3)
-    for values, outputs in zip(sent, received):
-        assert outputs["tau_q"] == values["tau_q_cmd"].tolist()
+    assert_passes_through(fmu, {"tau_q_cmd": "tau_q"}, {"tau_q_cmd": 7, "qd": 7}, seed=3)
