@@ -305,10 +305,11 @@ class ValveBank:
 
 @dataclass
 class ThrusterParams:
-    bus_size_m: tuple = (1.3, 1.3, 1.7)          # SC2 bus (paper Table 4)
+    # the spacecraft's, no default: the scenario's [system] (README.md, Parameters)
+    bus_size_m: tuple                            # bus box edges along x, y, z of C, m
+    thrust_N: float                              # nominal thrust of one thruster
+    isp_s: float                                 # specific impulse, s
     r_com_C: tuple = (0.0, 0.0, 0.0)             # nominal CoM, m, in C
-    thrust_N: float = 1.0                        # nominal thrust of one thruster (SC2)
-    isp_s: float = 220.0                         # specific impulse (SC2 monopropellant)
     open_delay_s: float = 0.010                  # valve opening delay
     close_delay_s: float = 0.010                 # valve closing delay
     tick_s: float = 0.001                        # modulator / valve clock

@@ -1,18 +1,32 @@
 """FMU slave of the thruster assembly: ports from the thrusters contract, the model
-in model.py. Defaults are SC2 (sources in README.md); SC1: thrust_N = 10, Isp_s = 290,
-bus_size = [2, 2.3, 3.1]."""
+in model.py. The spacecraft's thrust, specific impulse and bus come from the
+scenario's [system] table (README.md, Parameters); their start values describe no
+spacecraft (a 1 N, 1 s thruster on a 1 m cube), so that the FMU steps standalone."""
 
 from proxops.units.common.fmu_slave import Param, Port, UnitSlave
 from proxops.units.thrusters.model import PWPFParams, ThrusterAssembly, ThrusterParams
 
 
+def params_from_parameters(p) -> ThrusterParams:
+    """The model's parameters from the FMU's (an object with one attribute per parameter)."""
+    return ThrusterParams(
+        bus_size_m=tuple(p.bus_size), r_com_C=tuple(p.r_com_C), thrust_N=p.thrust_N, isp_s=p.Isp_s,
+        open_delay_s=p.valve_open_delay_s, close_delay_s=p.valve_close_delay_s, tick_s=p.tick_s,
+        thrust_error_sigma=p.thrust_error_sigma, misalignment_sigma_rad=p.misalignment_sigma_rad,
+        failed_thruster=p.failed_thruster, failure_known=p.failure_known, seed=p.seed,
+        pwpf=PWPFParams(gain=p.pwpf_gain, time_constant_s=p.pwpf_time_constant_s, u_on=p.pwpf_u_on,
+                        u_off=p.pwpf_u_off, min_on_time_s=p.min_on_time_s))
+
+
 class ThrustersSlave(UnitSlave):
     slot = "thrusters"
     parameters = [
-        Param("thrust_N", 1.0, unit="N", min=1e-9, description="nominal thrust of one thruster"),
-        Param("Isp_s", 220.0, unit="s", min=1e-3, description="specific impulse"),
-        Param("bus_size", [1.3, 1.3, 1.7], unit="m", min=1e-6,
-              description="bus box edge lengths along x, y, z of C (thrusters at its corners)"),
+        Param("thrust_N", 1.0, unit="N", min=1e-9,
+              description="nominal thrust of one thruster (system.thrusters.thrust_N)"),
+        Param("Isp_s", 1.0, unit="s", min=1e-3, description="specific impulse (system.thrusters.Isp_s)"),
+        Param("bus_size", [1.0, 1.0, 1.0], unit="m", min=1e-6,
+              description="bus box edge lengths along x, y, z of C, thrusters at its corners "
+                          "(system.chaser.bus_dim_m)"),
         Param("r_com_C", [0.0, 0.0, 0.0], unit="m",
               description="nominal bus centre of mass in C; torques are taken about it"),
         Param("valve_open_delay_s", 0.010, unit="s", min=0.0, description="valve opening delay"),
@@ -38,13 +52,7 @@ class ThrustersSlave(UnitSlave):
     ]
 
     def setup(self, p):
-        self.params = ThrusterParams(
-            bus_size_m=tuple(p.bus_size), r_com_C=tuple(p.r_com_C), thrust_N=p.thrust_N, isp_s=p.Isp_s,
-            open_delay_s=p.valve_open_delay_s, close_delay_s=p.valve_close_delay_s, tick_s=p.tick_s,
-            thrust_error_sigma=p.thrust_error_sigma, misalignment_sigma_rad=p.misalignment_sigma_rad,
-            failed_thruster=p.failed_thruster, failure_known=p.failure_known, seed=p.seed,
-            pwpf=PWPFParams(gain=p.pwpf_gain, time_constant_s=p.pwpf_time_constant_s, u_on=p.pwpf_u_on,
-                            u_off=p.pwpf_u_off, min_on_time_s=p.min_on_time_s))
+        self.params = params_from_parameters(p)
         self.model = ThrusterAssembly(self.params)  # checks the parameters now
 
     def initial(self, t, u):

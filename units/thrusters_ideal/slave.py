@@ -23,10 +23,11 @@ class ThrustersIdealSlave(UnitSlave):
     slot = "thrusters"
     omit_ports = ("thruster_on",)
     parameters = [
-        Param("Isp_s", 220.0, unit="s", min=1e-3,
-              description="specific impulse of the thrusters (SC2 monopropellant; SC1: 290 s)"),
-        Param("torque_arm_m", 0.65, unit="m", min=1e-6,
-              description="moment arm of the thruster couples (SC2: half the 1.3 m bus width)"),
+        # the spacecraft's, from the scenario's [system]; the start values describe none
+        Param("Isp_s", 1.0, unit="s", min=1e-3,
+              description="specific impulse of the thrusters (system.thrusters.Isp_s)"),
+        Param("torque_arm_m", 1.0, unit="m", min=1e-6,
+              description="moment arm of the thruster couples (system.thrusters.torque_arm_m)"),
         Param("m_prop_used_0", 0.0, unit="kg", min=0.0,
               description="propellant already used at the start"),
     ]

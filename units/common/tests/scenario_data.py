@@ -106,6 +106,13 @@ def guidance_config(name: str, **changes):
     return config_from_parameters(slave_parameters(GuidanceSlave, name, "guidance", **changes))
 
 
+def thruster_params(name: str, **changes):
+    """The thruster model's parameters as the scenario sets them on its thrusters
+    instance (units/thrusters/slave.py); ``changes`` by FMU parameter name."""
+    from proxops.units.thrusters.slave import ThrustersSlave, params_from_parameters
+    return params_from_parameters(slave_parameters(ThrustersSlave, name, "thrusters", **changes))
+
+
 def joint_inertias(name: str, stacked: bool) -> np.ndarray:
     """Base-eliminated diagonal joint inertias (kg m²), H_qq − H_qb H_bb⁻¹ H_bq, of
     the scenario's nominal model at its start pose (with the target attached at

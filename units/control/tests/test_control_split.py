@@ -5,8 +5,9 @@ with the real PWPF thrusters, what the dead band costs in propellant."""
 import numpy as np
 import pytest
 
+from proxops.units.common.tests.scenario_data import thruster_params
 from proxops.units.control.split import SplitConfig, TorqueSplit
-from proxops.units.thrusters.model import ThrusterAssembly, ThrusterParams
+from proxops.units.thrusters.model import ThrusterAssembly
 
 L = 0.05  # N m, SC2 wheel limit per axis
 DEAD_BAND = SplitConfig(thr_torque_on_Nm=0.02, thr_torque_off_Nm=0.0)
@@ -110,7 +111,7 @@ def _attitude_loop(config: SplitConfig, seconds=30.0, seed=5, amp=(3.0, -2.5, 2.
     rate_noise = _rate_noise(rng, n, noise, dt=0.02)
     I = np.array([200.0, 220.0, 160.0])          # kg m2
     kp, kd, dt = 0.04, 0.33, 0.02                 # Table 6 SC2 attitude gains, 50 Hz
-    thrusters = ThrusterAssembly(ThrusterParams(seed=seed))
+    thrusters = ThrusterAssembly(thruster_params("sc2", seed=seed))
     split = TorqueSplit(L, config)
     theta, w = np.zeros(3), np.zeros(3)
     err2 = 0.0

@@ -1,15 +1,22 @@
 """Thruster assembly model: allocation, PWPF modulation, valves, propellant."""
+import dataclasses
+
 import numpy as np
 import pytest
 
+from proxops.units.common.tests.scenario_data import thruster_params
 from proxops.units.thrusters.model import (
     G0_M_S2, PWPFModulator, PWPFParams, ThrusterAssembly, ThrusterParams, ValveBank,
     WrenchAllocator, corner_xyz_layout, wrench_matrix)
 
 
+SC2 = thruster_params("sc2")   # scenarios/sc2_leo.toml: 1 N, 220 s, the 1.3 x 1.3 x 1.7 m bus
+
+
 def ideal_params(**overrides) -> ThrusterParams:
-    """SC2 defaults with the manufacturing errors switched off."""
-    return ThrusterParams(thrust_error_sigma=0.0, misalignment_sigma_rad=0.0, **overrides)
+    """SC2's thrusters with the manufacturing errors switched off (``overrides``
+    by model field name)."""
+    return dataclasses.replace(SC2, thrust_error_sigma=0.0, misalignment_sigma_rad=0.0, **overrides)
 
 
 def test_layout_has_three_thrusters_per_corner_pointing_inward():
@@ -166,14 +173,14 @@ def test_torque_command_is_delivered_about_the_nominal_com():
 def test_propellant_follows_isp():
     unit, out = run_assembly(ideal_params(), np.array([0.5, 0, 0]), np.zeros(3), 5.0)
     impulse = sum(np.linalg.norm(o["F_C"]) * 0.01 for o in out)  # single axis: no cancellation
-    assert out[-1]["m_prop_used"] == pytest.approx(impulse / (220.0 * G0_M_S2), rel=1e-9)
+    assert out[-1]["m_prop_used"] == pytest.approx(impulse / (SC2.isp_s * G0_M_S2), rel=1e-9)
     assert out[-1]["m_prop_used"] > 0
 
 
 def test_outputs_do_not_depend_on_the_communication_step():
     F_cmd, tau_cmd = np.array([0.3, 0.0, 0.2]), np.array([0.0, 0.1, 0.0])
-    a, out_a = run_assembly(ThrusterParams(), F_cmd, tau_cmd, 4.0, dt_s=0.01)
-    b, out_b = run_assembly(ThrusterParams(), F_cmd, tau_cmd, 4.0, dt_s=0.004)
+    a, out_a = run_assembly(SC2, F_cmd, tau_cmd, 4.0, dt_s=0.01)
+    b, out_b = run_assembly(SC2, F_cmd, tau_cmd, 4.0, dt_s=0.004)
     np.testing.assert_allclose(a.on_time_total_s, b.on_time_total_s, atol=1e-9)
     assert out_a[-1]["m_prop_used"] == pytest.approx(out_b[-1]["m_prop_used"], rel=1e-9)
 
@@ -185,7 +192,7 @@ def test_saturation_is_flagged_and_force_bounded():
 
 
 def test_thrust_errors_come_from_the_seed():
-    a, b, c = (ThrusterAssembly(ThrusterParams(seed=s)) for s in (1, 1, 2))
+    a, b, c = (ThrusterAssembly(dataclasses.replace(SC2, seed=s)) for s in (1, 1, 2))
     np.testing.assert_array_equal(a.force_vectors_C, b.force_vectors_C)
     assert not np.allclose(a.force_vectors_C, c.force_vectors_C)
     magnitudes = np.linalg.norm(a.force_vectors_C, axis=1)
@@ -194,9 +201,9 @@ def test_thrust_errors_come_from_the_seed():
 
 def test_bad_parameters_are_named():
     with pytest.raises(ValueError, match="u_off"):
-        ThrusterAssembly(ThrusterParams(pwpf=PWPFParams(u_on=0.1, u_off=0.2)))
+        ThrusterAssembly(dataclasses.replace(SC2, pwpf=PWPFParams(u_on=0.1, u_off=0.2)))
     with pytest.raises(ValueError, match="bus size"):
-        ThrusterAssembly(ThrusterParams(bus_size_m=(1.0, -1.0, 1.0)))
+        ThrusterAssembly(dataclasses.replace(SC2, bus_size_m=(1.0, -1.0, 1.0)))
 
 
 def test_a_known_failed_thruster_is_avoided_and_the_wrench_still_delivered():
@@ -229,7 +236,7 @@ def test_closed_loop_position_and_attitude_hold_through_the_real_thrusters():
     everything through PWPF, valve delays and thrust errors: a 5 cm offset is
     removed and the residual limit cycle stays at the millimetre / milliradian level."""
     m_kg, I_kgm2 = 372.0, np.array([200.0, 200.0, 140.0])
-    unit = ThrusterAssembly(ThrusterParams(seed=1))
+    unit = ThrusterAssembly(dataclasses.replace(SC2, seed=1))
     r, v = np.array([0.05, -0.03, 0.02]), np.zeros(3)
     angle, w = np.zeros(3), np.zeros(3)
     dt, wn, wa, zeta = 0.01, 0.2, 0.3, 0.8

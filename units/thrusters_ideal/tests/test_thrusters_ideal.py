@@ -1,23 +1,13 @@
 import numpy as np
 import pytest
 
-from proxops.units.build import build_unit
-from proxops.units.common.tests.fmu_helpers import Driven
+from proxops.units.common.tests.fmu_helpers import fmu_fixtures
 from proxops.units.common.tests.twin_checks import check_fmu_fits_slot
 
 G0 = 9.80665
 
 
-@pytest.fixture(scope="module")
-def fmu():
-    return build_unit("thrusters_ideal")
-
-
-@pytest.fixture
-def unit(fmu):
-    d = Driven(fmu)
-    yield d
-    d.close()
+fmu, unit = fmu_fixtures("thrusters_ideal")
 
 
 def test_fits_the_thrusters_slot(fmu):
