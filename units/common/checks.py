@@ -18,3 +18,14 @@ def finite_vector(value, size: int) -> np.ndarray | None:
         if not math.isfinite(x):
             return None
     return v
+
+
+def check_signs(what: str, params, non_negative=(), positive=()) -> None:
+    """Raise ValueError naming the first attribute of ``params`` in ``non_negative``
+    that is not >= 0, then in ``positive`` that is not > 0 (NaN is neither):
+    ``<what> parameter <name> must be >= 0, got <value>``."""
+    for names, test, bound in ((non_negative, lambda v: v >= 0, ">= 0"), (positive, lambda v: v > 0, "> 0")):
+        for name in names:
+            value = getattr(params, name)
+            if not test(value):
+                raise ValueError(f"{what} parameter {name} must be {bound}, got {value!r}")

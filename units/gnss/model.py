@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from proxops.units.common.checks import finite_vector
+from proxops.units.common.checks import check_signs, finite_vector
 from proxops.units.common.sampling import TIME_EPS_S, TickClock
 
 
@@ -39,12 +39,8 @@ class GnssParams:
     seed: int = 0
 
     def check(self) -> None:
-        for name in ("sigma_r_m", "sigma_v_m_s", "sigma_r_corr_m", "latency_s"):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"GNSS parameter {name} must be >= 0, got {getattr(self, name)!r}")
-        for name in ("tau_r_corr_s", "update_rate_Hz"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"GNSS parameter {name} must be > 0, got {getattr(self, name)!r}")
+        check_signs("GNSS", self, non_negative=("sigma_r_m", "sigma_v_m_s", "sigma_r_corr_m", "latency_s"),
+                    positive=("tau_r_corr_s", "update_rate_Hz"))
 
 
 class GnssReceiver:

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from proxops.units.common import quaternion as quat
+from proxops.units.common.checks import check_signs
 from proxops.units.common.sampling import TIME_EPS_S, TickClock
 
 ARCSEC = np.pi / 180.0 / 3600.0
@@ -46,12 +47,9 @@ class StarTrackerParams:
     seed: int = 0
 
     def check(self) -> None:
-        for name in ("sigma_cross_rad", "sigma_roll_rad", "bias_sigma_rad", "latency_s"):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"star tracker parameter {name} must be >= 0, got {getattr(self, name)!r}")
-        for name in ("update_rate_Hz", "max_rate_rad_s"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"star tracker parameter {name} must be > 0, got {getattr(self, name)!r}")
+        check_signs("star tracker", self,
+                    non_negative=("sigma_cross_rad", "sigma_roll_rad", "bias_sigma_rad", "latency_s"),
+                    positive=("update_rate_Hz", "max_rate_rad_s"))
         if not 0.0 <= self.dropout_probability <= 1.0:
             raise ValueError(f"star tracker dropout_probability must be in [0, 1], got {self.dropout_probability!r}")
         if abs(np.linalg.norm(self.q_C_S) - 1.0) > 1e-6:
