@@ -88,11 +88,13 @@ PARAMETERS = [
     ("joint_inertia_B", 7, "kg.m2", [1.0] * 7,
      "constant nominal joint inertias post-capture (the stack, free base eliminated, start pose)"),
     # Table 9's gains, made for the combined law, destabilise this one (the
-    # stack's joint coupling it ignores). Tuned by hand on the SC2 scenario
-    # (C plant with slosh and flexible panels, ideal twins): kp 0.1 1/s2 and
-    # kd 0.3 1/s stay bounded; kp 0.1/kd 0.6 and kp 0.3/kd 0.6 drift away
-    # within 60 s, kp 1/kd 4 diverges even on the rigid loop.
-    ("kp_joint_B", 7, "1/s2", [0.1] * 7, "phase B joint stiffness per unit inertia"),
+    # stack's joint coupling it ignores). The SC2 values of the tuning procedure
+    # (docs/campaigns.md): kd 0.3 1/s, the largest rate gain of its list the
+    # stack's light internal mode leaves bounded without drives, and kp 2 1/s2,
+    # the first of its kp ladder stiff enough for the drives' position-loop
+    # integral on the nominal plant (kp 0.1 lets it wind the stack up: 0.26 rad
+    # 60 s after the switch; kp 1: 0.23 rad).
+    ("kp_joint_B", 7, "1/s2", [2.0] * 7, "phase B joint stiffness per unit inertia"),
     ("kd_joint_B", 7, "1/s", [0.3] * 7, "phase B joint damping per unit inertia"),
     ("rw_torque_limit_Nm", 1, "N.m", [0.0],
      "per-axis wheel torque before the thrusters take the rest (system.wheels.torque_max_Nm)"),
