@@ -150,9 +150,9 @@ def decoupled_parameters(name: str) -> dict:
     out.update({g: ctl[g] for g in ("kp_joint_A", "kd_joint_A", "kp_att_B", "kd_att_B")})
     # phase-B joint gains by the tuning procedure (docs/campaigns.md): Table 9 where
     # the law keeps it stable (SC1, on its 10 x inertia model), else the first stable
-    # pair of its list (SC2: (0.1, 0.3))
+    # pair of its list, stiffened for the drives' integral (SC2: (0.1, 0.3) -> (2, 0.3))
     out.update({g: ctl[g] for g in ("kp_joint_B", "kd_joint_B")} if name == "sc1" else
-               {"kp_joint_B": [0.1] * 7, "kd_joint_B": [0.3] * 7})
+               {"kp_joint_B": [2.0] * 7, "kd_joint_B": [0.3] * 7})
     free = joint_inertias(name, stacked=False)
     out["joint_inertia"] = free.round(4).tolist()
     out["joint_inertia_B"] = ((10.0 * free).round(4) if name == "sc1"
