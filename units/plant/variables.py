@@ -56,13 +56,18 @@ def _t(x) -> tuple:
 _NEUTRAL_MASS_KG = 100.0
 _NEUTRAL_INERTIA6 = (_NEUTRAL_MASS_KG * 2.0 / 12.0,) * 3 + (0.0,) * 3  # kg m2: m (b^2 + c^2) / 12, 1 m edges
 
+# the joint drives' hardware data (drive_model 1): every scenario sets these from
+# its [system.drives] table; their defaults are 0 (no drive), which drive_model 1
+# refuses for gear_ratio, J_motor, k_gear and v_stribeck (src/params.c)
+DRIVE_PARAMETERS = ("gear_ratio", "J_motor", "k_gear", "c_gear", "tau_coulomb", "tau_breakaway", "v_stribeck",
+                    "b_visc")
 # the spacecraft data: every scenario sets these from its [system] table
 SYSTEM_PARAMETERS = ("m_C", "I_C_C", "r_Ccom_C", "bus_dim_C", "array_dim_C", "r_imu_C",
                      "l_arm", "m_link", "r_link", "r_A0_C", "q_C_A0",
                      "n_tanks", "r_tank1_C", "r_tank2_C", "m_slosh", "f_slosh", "zeta_slosh",
                      "m_T", "I_Tbus_T", "bus_dim_T", "m_panel", "panel_dim", "l_beam", "f_flex", "zeta_flex",
                      "r_G_T", "q_T_G", "target_hold", "orbit_alt", "orbit_inc", "orbit_raan", "orbit_u0",
-                     "r_C_O0", "q_O_C0", "q0", "r_T_O0", "q_O_T0", "w_TO_T0")
+                     "r_C_O0", "q_O_C0", "q0", "r_T_O0", "q_O_T0", "w_TO_T0") + DRIVE_PARAMETERS
 
 
 def _parameters() -> list[Var]:
@@ -92,17 +97,21 @@ def _parameters() -> list[Var]:
         P("r_link", 0.05, "m", "radius of the solid-cylinder links"),
         P("r_A0_C", [0.5, 0.0, 0.0], "m", "arm mount frame A0 origin in C"),
         P("q_C_A0", Q_Z_TO_X, "1", "arm mount attitude (default z_A0 = +x_C)"),
-        # joint drives (README.md "Joint drives": maxon EC 45 flat 70 W behind a Harmonic Drive CSF-14-100)
+        # joint drives (README.md "Joint drives"): the hardware data come from the scenario
+        # (DRIVE_PARAMETERS); the defaults, 0, are no drive, refused with drive_model 1
         P("drive_model", 0, None, "0 = ideal joints (tau_q acts on the link); 1 = harmonic drive: tau_q acts on "
           "a rotor of inertia gear_ratio^2 J_motor, coupled to the link by the gear spring, with friction", "Integer"),
-        P("gear_ratio", [100.0] * 7, "1", "motor turns per joint turn"),
-        P("J_motor", [2.14e-5] * 7, "kg.m2", "motor-shaft inertia: rotor 181 g cm2 + wave generator 33 g cm2"),
-        P("k_gear", [4700.0] * 7, "N.m/rad", "gear torsional stiffness at the output (CSF-14-100 K1, below 2 N m)"),
-        P("c_gear", [3.2] * 7, "N.m.s/rad", "gear torsional damping (assumed: 5 % of critical on sqrt(k_gear/J_r))"),
-        P("tau_coulomb", [0.1] * 7, "N.m", "Coulomb friction, joint side (assumed)"),
-        P("tau_breakaway", [0.15] * 7, "N.m", "breakaway (static) friction, joint side; = tau_coulomb: no Stribeck dip"),
-        P("v_stribeck", [0.005] * 7, "rad/s", "Stribeck velocity, joint side"),
-        P("b_visc", [0.18] * 7, "N.m.s/rad", "viscous friction, joint side (motor no-load torque at no-load speed, x N^2)"),
+        P("gear_ratio", [0.0] * 7, "1", "motor turns per joint turn (drive_model 1: > 0, given by the scenario)"),
+        P("J_motor", [0.0] * 7, "kg.m2", "motor-shaft inertia: rotor + the gear's input side (drive_model 1: > 0, "
+          "given by the scenario)"),
+        P("k_gear", [0.0] * 7, "N.m/rad", "gear torsional stiffness at the output (drive_model 1: > 0, given by "
+          "the scenario)"),
+        P("c_gear", [0.0] * 7, "N.m.s/rad", "gear torsional damping"),
+        P("tau_coulomb", [0.0] * 7, "N.m", "Coulomb friction, joint side"),
+        P("tau_breakaway", [0.0] * 7, "N.m", "breakaway (static) friction, joint side; = tau_coulomb: no Stribeck dip"),
+        P("v_stribeck", [0.0] * 7, "rad/s", "Stribeck velocity, joint side (drive_model 1: > 0, given by the "
+          "scenario)"),
+        P("b_visc", [0.0] * 7, "N.m.s/rad", "viscous friction, joint side"),
         P("v_fric_eps", 1e-3, "rad/s", "friction regularisation: tanh(w / v_fric_eps) replaces sign(w)"),
         P("rotor_gyro", False, None, "drive_model 1: the body carrying each motor feels its rotor's spin momentum "
           "h = J_motor N theta' along the joint axis (reaction -dh/dt: -J_motor N theta'' a - w x h) and "

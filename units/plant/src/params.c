@@ -51,19 +51,26 @@ static int all_finite(plant_t *p) {
 
 /* The rule of a Real parameter, one row each in the tables below, checked in
  * their order: elements first..first+n-1 of the variable at R[idx] (size
- * elements) are > 0 or >= 0, or the whole variable is a positive-definite
+ * elements) are > 0 or >= 0, or not 0 (GIVEN: the neutral default 0 means the
+ * scenario did not give the value), or the whole variable is a positive-definite
  * inertia (6 entries) or a unit vector/quaternion (normalised here). */
-enum { POSITIVE, NON_NEGATIVE, INERTIA, UNIT };
-typedef struct { int rule, idx, size, first, n; const char *name; } param_rule;
-#define ALL(rule, var, size) {rule, R_##var, size, 0, size, #var}
+enum { POSITIVE, NON_NEGATIVE, GIVEN, INERTIA, UNIT };
+typedef struct { int rule, idx, size, first, n; const char *name, *why; } param_rule;
+#define ALL(rule, var, size) {rule, R_##var, size, 0, size, #var, ""}
 
 static int check(plant_t *p, const param_rule *r) {
     if (r->rule == INERTIA) return spd_inertia(p, r->idx, r->name);
     if (r->rule == UNIT) return unit_vector(p, r->idx, r->size, r->name);
     for (int i = r->first; i < r->first + r->n; i++) {
         const double x = p->R[r->idx + i];
+        char buf[64];
+        if (r->rule == GIVEN) {
+            if (x != 0.0) continue;
+            plant_error(p, "parameter %s is not given (0, its default): %s", scalar_name(buf, sizeof buf, r->name,
+                        r->size, i), r->why);
+            return -1;
+        }
         if (r->rule == POSITIVE ? !(x > 0.0) : !(x >= 0.0)) {
-            char buf[64];
             plant_error(p, "parameter %s must be %s 0 (got %g)", scalar_name(buf, sizeof buf, r->name, r->size, i),
                         r->rule == POSITIVE ? ">" : ">=", x);
             return -1;
@@ -94,7 +101,9 @@ static const param_rule CHASER[] = {
     ALL(NON_NEGATIVE, l_arm, 5), {POSITIVE, R_l_arm, 5, 1, 2, "l_arm"},   /* l1, l2 */
     ALL(POSITIVE, m_link, 7), ALL(POSITIVE, r_link, 1), ALL(UNIT, q_C_A0, 4),
 };
+#define DRIVE_DATA(var) {GIVEN, R_##var, 7, 0, 7, #var, "drive_model 1 needs each joint's drive data"}
 static const param_rule DRIVES[] = {   /* drive_model 1 */
+    DRIVE_DATA(gear_ratio), DRIVE_DATA(J_motor), DRIVE_DATA(k_gear), DRIVE_DATA(v_stribeck),
     ALL(POSITIVE, gear_ratio, 7), ALL(POSITIVE, J_motor, 7), ALL(POSITIVE, k_gear, 7), ALL(NON_NEGATIVE, c_gear, 7),
     ALL(NON_NEGATIVE, tau_coulomb, 7), ALL(NON_NEGATIVE, tau_breakaway, 7), ALL(POSITIVE, v_stribeck, 7),
     ALL(NON_NEGATIVE, b_visc, 7), ALL(POSITIVE, v_fric_eps, 1),

@@ -31,3 +31,36 @@ def test_a_bad_parameter_is_one_line_naming_its_element(lib, overrides, line):
 def test_the_drive_rules_apply_only_to_harmonic_drives(lib):
     """drive_model 0 (ideal joints) ignores the drive parameters, as before the table."""
     scenario_plant(lib, drive_model=0, c_gear=[-1.0] * 7).initialize()
+
+
+@pytest.mark.parametrize("name", ["gear_ratio", "J_motor", "k_gear", "v_stribeck"])
+def test_harmonic_drives_refuse_drive_data_left_at_the_neutral_default(lib, name):
+    """The plant compiles in no drive: its drive data default to 0 (variables.py),
+    so a scenario that asks for drive_model 1 without one of the values that must
+    be positive gets one line naming its first element, whatever the others hold."""
+    from proxops.units.plant.variables import VARIABLES
+
+    default = next(v for v in VARIABLES if v.name == name).start
+    assert default == (0.0,) * 7
+    plant = scenario_plant(lib, drive_model=1, **{name: list(default)})
+    with pytest.raises(RuntimeError) as info:
+        plant.initialize()
+    assert str(info.value) == f"parameter {name}[1] is not given (0, its default): drive_model 1 needs each " \
+                              "joint's drive data"
+
+
+def test_a_drive_datum_left_out_on_one_joint_names_that_joint(lib):
+    plant = scenario_plant(lib, drive_model=1, J_motor=[2.14e-5] * 4 + [0.0] + [2.14e-5] * 2)
+    with pytest.raises(RuntimeError) as info:
+        plant.initialize()
+    assert str(info.value).startswith("parameter J_motor[5] is not given")
+
+
+def test_the_neutral_plant_initialises_with_ideal_joints_only(lib):
+    """Every default at once (no scenario): ideal joints run; drive_model 1 is
+    refused on the first drive datum, gear_ratio."""
+    from proxops.units.plant.cmodel import DebugPlant
+
+    DebugPlant(lib).initialize()
+    with pytest.raises(RuntimeError, match=r"^parameter gear_ratio\[1\] is not given"):
+        DebugPlant(lib, drive_model=1).initialize()
