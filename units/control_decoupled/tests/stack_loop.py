@@ -25,7 +25,9 @@ the unit circle. Friction, quantisation and the current loop are left out.
 the spectral radius for the laws and gain pairs of the tuning procedure
 (docs/campaigns.md) and the combined law's delay margin, at the pose of the
 run's phase switch (``plant.q`` when ``guidance.phase`` first reaches 2) with
-the sc2-leo scenario's values.
+the sc2-leo scenario's values; ``... stack_loop --rigid K`` runs the combined
+law's rigid closed loop with K extra steps of delay in phase B, the time-domain
+check of that margin.
 """
 from __future__ import annotations
 
@@ -153,7 +155,46 @@ def _rotor_inertia(composed) -> float:
     return N * N * J_motor[0]
 
 
+def rigid_loop_with_delay(extra_steps: int, dt_s: float = 0.01):
+    """The combined law (SC2, Table 9 in phase B) on the rigid loop
+    (units/control/rigid_loop.py: its own model as plant, true state, the
+    command of step k acting over step k+1), its commands delayed by
+    ``extra_steps`` more steps from the phase switch on: (phase-B joint errors,
+    t_B), or the exception a diverging loop ends in."""
+    from proxops.units.common.tests.scenario_data import controller_config, guidance_config, loop_case
+    from proxops.units.control.rigid_loop import PythonLaw, run_loop
+
+    class Delayed(PythonLaw):
+        def __init__(self, config):
+            super().__init__(config)
+            self.pending = []
+
+        def step(self, t_s, dt, est, refs):
+            cmd = super().step(t_s, dt, est, refs)
+            if refs["phase"] < 2:
+                self.pending = [cmd] * extra_steps
+                return cmd
+            self.pending.append(cmd)
+            return self.pending.pop(0)
+
+    guidance = guidance_config("sc2")
+    t_b = guidance.t_grasp_s + guidance.capture_duration_s
+    _, _, log = run_loop(Delayed(controller_config("sc2")), loop_case("sc2"), dt_s=dt_s,
+                         t_end_s=t_b + 60.0, guidance=guidance)
+    t, joint_err = log[:, 0], log[:, 3]
+    return joint_err[t > t_b], t_b
+
+
 if __name__ == "__main__":
-    if len(sys.argv) != 2:
-        raise SystemExit("usage: python -m proxops.units.control_decoupled.tests.stack_loop RUN_DIR")
-    _table(Path(sys.argv[1]))
+    if len(sys.argv) == 3 and sys.argv[1] == "--rigid":
+        try:
+            err, _ = rigid_loop_with_delay(int(sys.argv[2]))
+            print(f"{sys.argv[2]} extra steps: phase-B joint error max {err.max():.2e} rad, "
+                  f"60 s after the switch {err[-1]:.2e} rad")
+        except (ValueError, ArithmeticError) as exc:     # the plant's state turns NaN
+            print(f"{sys.argv[2]} extra steps: diverged ({exc})")
+    elif len(sys.argv) == 2:
+        _table(Path(sys.argv[1]))
+    else:
+        raise SystemExit("usage: python -m proxops.units.control_decoupled.tests.stack_loop RUN_DIR"
+                         " | --rigid EXTRA_STEPS")

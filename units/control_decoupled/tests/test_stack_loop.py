@@ -63,3 +63,21 @@ def test_sc2_stack_reading_of_the_gains():
     combined = stack_loop.spectral_radius(M_nom, M @ np.diag(t["kp_joint_B"]), M @ np.diag(t["kd_joint_B"]),
                                           0.01, 0.02, drive)
     assert combined < 1.0
+
+
+@pytest.mark.slow  # two 80 s rigid closed loops at 100 Hz: ~60 s
+def test_the_rigid_loop_holds_the_linearised_margin_and_diverges_beyond_it():
+    """The combined law's phase B on its rigid loop (its own model as plant, true
+    rate, one step of delay of its own): the law cancels the mass matrix, so the
+    linearised margin (true rate) does not depend on the pose. With that margin
+    of delay in all (its own step and margin − 1 more) the loop settles; two
+    steps beyond (radius 1.019 per step) it diverges."""
+    from proxops.units.common.tests.scenario_data import instance_values
+
+    t = instance_values("sc2", "control")
+    kp, kd = np.diag(t["kp_joint_B"]), np.diag(t["kd_joint_B"])
+    margin = stack_loop.delay_margin_steps(np.eye(7), kp, kd, 0.01, 0.0)
+    held, _ = stack_loop.rigid_loop_with_delay(margin - 1)
+    assert held[-1] < 1e-3
+    with pytest.raises((ValueError, ArithmeticError)):
+        stack_loop.rigid_loop_with_delay(margin + 1)
