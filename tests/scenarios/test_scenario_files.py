@@ -122,24 +122,45 @@ def test_every_consumer_reads_only_outputs_its_slot_contract_declares(name):
 
 # the units whose spacecraft data every scenario supplies (each unit's SYSTEM_PARAMETERS)
 _SYSTEM_UNITS = {"navigation": "proxops.units.navigation.model", "camera": "proxops.units.camera.slave",
-                 "plant": "proxops.units.plant.variables"}
+                 "plant": "proxops.units.plant.variables", "thrusters": "proxops.units.thrusters.slave",
+                 "thrusters_ideal": "proxops.units.thrusters_ideal.slave",
+                 "reaction_wheels": "proxops.units.reaction_wheels.slave"}
 
 
-@pytest.mark.parametrize("name", sorted(p.name for p in SCENARIOS.glob("*.toml")))
-def test_every_unit_gets_its_spacecraft_data_from_the_scenario(name):
-    """The units hold no spacecraft: a scenario that forgot an entry would run
-    on a unit's neutral default, so every instance of such a unit must set all of
-    its SYSTEM_PARAMETERS."""
+def _runs_of(path):
+    """(label, scenario) of every run a scenario file stands for: itself and, for an
+    error budget, each source's run (its replace/set, on its own scenario file)."""
+    from proxops.master import campaign
+    sc = scenario_mod.load(path)
+    yield path.stem, sc
+    if sc.extra.get("analysis", {}).get("error_budget"):
+        for spec in campaign.error_budget_runs(sc, path.parent / "unused"):
+            if spec.label == "benchmark":
+                continue
+            run = scenario_mod.load(spec.overrides.get("scenario") or path)
+            scenario_mod.apply_overrides(run, sets=spec.overrides["sets"], replaces=spec.overrides["replaces"])
+            yield f"{path.stem}: {spec.label}", run
+
+
+@pytest.mark.parametrize("path", sorted(SCENARIOS.glob("*.toml")), ids=lambda p: p.stem)
+def test_every_run_gives_its_units_their_spacecraft_data(path):
+    """The units hold no spacecraft: a scenario, or an error-budget source that
+    swaps a real unit in, that forgot an entry would run on a unit's neutral start
+    value, so every instance of such a unit, in every run the file stands for, must
+    set all of its SYSTEM_PARAMETERS."""
     import importlib
 
-    missing = []
-    for inst, spec in read(name)["instance"].items():
-        module = _SYSTEM_UNITS.get(spec["unit"])
-        if module:
-            params = spec.get("parameters", {})
-            missing += [f"{inst}.{p}" for p in importlib.import_module(module).SYSTEM_PARAMETERS
-                        if p not in params]
+    missing, checked = [], set()
+    for label, sc in _runs_of(path):
+        for inst, spec in sc.instances.items():
+            module = _SYSTEM_UNITS.get(spec.unit)
+            if module:
+                checked.add(spec.unit)
+                missing += [f"{label}: {inst} ({spec.unit}) gets no {p}"
+                            for p in importlib.import_module(module).SYSTEM_PARAMETERS
+                            if p not in spec.parameters]
     assert not missing, missing
+    assert checked or path.stem == "demo"
 
 
 @pytest.mark.parametrize("name", [f for f in FILES if "ideal" not in f])

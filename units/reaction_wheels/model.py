@@ -38,13 +38,13 @@ def pyramid_axes(elevation_rad: float) -> np.ndarray:
 
 @dataclass
 class WheelParams:
-    # SC2 defaults (README.md, assumed): torque and momentum of the SC2 wheel class; speed
-    # and friction from the Honeywell Constellation series datasheet (HR12/HR14/HR16:
-    # 6000 rpm, 0.5 mN m static friction; README.md)
-    torque_max_Nm: float = 0.05
-    momentum_max_Nms: float = 4.0
-    inertia_kgm2: float = 0.00637            # 4 N m s at 6000 rpm
+    # the spacecraft's, no default: the scenario's [system.wheels] (README.md, Parameters)
+    torque_max_Nm: float                     # motor torque limit of one wheel
+    momentum_max_Nms: float                  # momentum capacity of one wheel
+    inertia_kgm2: float                      # spin-axis inertia of one wheel
     motor_time_constant_s: float = 0.02      # current loop + drive electronics (assumed)
+    # friction: the Honeywell Constellation series datasheet (HR12/HR14/HR16: 0.5 mN m
+    # static friction; README.md), the same for every scenario's wheels
     coulomb_friction_Nm: float = 0.0005
     viscous_friction_Nms: float = 1.0e-6     # N m per rad/s
     coulomb_smoothing_rad_s: float = 0.5     # speed over which Coulomb friction builds up

@@ -6,6 +6,9 @@ spacecraft (a 1 N, 1 s thruster on a 1 m cube), so that the FMU steps standalone
 from proxops.units.common.fmu_slave import Param, Port, UnitSlave
 from proxops.units.thrusters.model import PWPFParams, ThrusterAssembly, ThrusterParams
 
+# the spacecraft data: every scenario (and error-budget run) sets these from its [system] table
+SYSTEM_PARAMETERS = ("thrust_N", "Isp_s", "bus_size")
+
 
 def params_from_parameters(p) -> ThrusterParams:
     """The model's parameters from the FMU's (an object with one attribute per parameter)."""

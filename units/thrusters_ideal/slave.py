@@ -17,6 +17,8 @@ import numpy as np
 from proxops.units.common.fmu_slave import Param, UnitSlave
 
 G0_M_S2 = 9.80665   # standard gravity, defines Isp in seconds
+# the spacecraft data: every scenario (and error-budget run) sets these from its [system] table
+SYSTEM_PARAMETERS = ("Isp_s", "torque_arm_m")
 
 
 class ThrustersIdealSlave(UnitSlave):

@@ -113,6 +113,13 @@ def thruster_params(name: str, **changes):
     return params_from_parameters(slave_parameters(ThrustersSlave, name, "thrusters", **changes))
 
 
+def wheel_params(name: str, **changes):
+    """The reaction-wheel model's parameters as the scenario sets them on its wheels
+    instance (units/reaction_wheels/slave.py); ``changes`` by FMU parameter name."""
+    from proxops.units.reaction_wheels.slave import ReactionWheelsSlave, params_from_parameters
+    return params_from_parameters(slave_parameters(ReactionWheelsSlave, name, "wheels", **changes))
+
+
 def joint_inertias(name: str, stacked: bool) -> np.ndarray:
     """Base-eliminated diagonal joint inertias (kg m²), H_qq − H_qb H_bb⁻¹ H_bq, of
     the scenario's nominal model at its start pose (with the target attached at

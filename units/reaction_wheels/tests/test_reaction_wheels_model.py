@@ -1,12 +1,22 @@
 """Reaction-wheel assembly model: distribution, limits, lag, friction, momentum."""
+import dataclasses
+
 import numpy as np
 import pytest
 
+from proxops.units.common.tests.scenario_data import wheel_params
 from proxops.units.reaction_wheels.model import ReactionWheelAssembly, WheelParams, pyramid_axes
+
+SC2 = wheel_params("sc2")   # scenarios/sc2_leo.toml: 0.05 N m, 4 N m s, 0.00637 kg m2 per wheel
+
+
+def sc2(**overrides) -> WheelParams:
+    """SC2's wheels, ``overrides`` by model field name."""
+    return dataclasses.replace(SC2, **overrides)
 
 
 def frictionless(**overrides) -> WheelParams:
-    return WheelParams(coulomb_friction_Nm=0.0, viscous_friction_Nms=0.0, **overrides)
+    return sc2(coulomb_friction_Nm=0.0, viscous_friction_Nms=0.0, **overrides)
 
 
 def run(unit, tau_cmd, duration_s, dt_s=0.01, t0_s=0.0):
@@ -55,7 +65,7 @@ def test_torque_saturates_at_the_wheel_limit_keeping_direction():
 
 
 def test_momentum_integrates_the_reaction_torque():
-    unit = ReactionWheelAssembly(WheelParams(wheel_speed0_rad_s=(10.0, -20.0, 5.0, 0.0)))
+    unit = ReactionWheelAssembly(sc2(wheel_speed0_rad_s=(10.0, -20.0, 5.0, 0.0)))
     h0 = unit.idle_outputs()["h_rw_C"]
     rng = np.random.default_rng(3)
     impulse = np.zeros(3)
@@ -68,7 +78,7 @@ def test_momentum_integrates_the_reaction_torque():
 
 
 def test_friction_opposes_spin_and_decelerates_free_wheels():
-    params = WheelParams(wheel_speed0_rad_s=(100.0, -100.0, 50.0, 0.0))
+    params = sc2(wheel_speed0_rad_s=(100.0, -100.0, 50.0, 0.0))
     unit = ReactionWheelAssembly(params)
     out = run(unit, np.zeros(3), 2.0)
     speeds = out[-1]["wheel_speed"]
@@ -91,8 +101,8 @@ def test_speed_limit_stops_further_spin_up_and_flags():
 
 
 def test_outputs_do_not_depend_on_the_communication_step():
-    a = ReactionWheelAssembly(WheelParams(wheel_speed0_rad_s=(30.0, 0.0, -30.0, 5.0)))
-    b = ReactionWheelAssembly(WheelParams(wheel_speed0_rad_s=(30.0, 0.0, -30.0, 5.0)))
+    a = ReactionWheelAssembly(sc2(wheel_speed0_rad_s=(30.0, 0.0, -30.0, 5.0)))
+    b = ReactionWheelAssembly(sc2(wheel_speed0_rad_s=(30.0, 0.0, -30.0, 5.0)))
     run(a, [0.01, 0.02, -0.03], 1.0, dt_s=0.01)
     out_b = run(b, [0.01, 0.02, -0.03], 1.0, dt_s=0.002)
     np.testing.assert_allclose(a.speed_rad_s, out_b[-1]["wheel_speed"], rtol=1e-12, atol=1e-12)
@@ -100,9 +110,9 @@ def test_outputs_do_not_depend_on_the_communication_step():
 
 def test_bad_parameters_and_inputs_are_named():
     with pytest.raises(ValueError, match="torque_max_Nm"):
-        ReactionWheelAssembly(WheelParams(torque_max_Nm=0.0))
+        ReactionWheelAssembly(sc2(torque_max_Nm=0.0))
     with pytest.raises(ValueError, match="tau_rw_cmd_C"):
-        ReactionWheelAssembly(WheelParams()).step(0.0, 0.01, [np.inf, 0.0, 0.0])
+        ReactionWheelAssembly(sc2()).step(0.0, 0.01, [np.inf, 0.0, 0.0])
 
 
 def test_bus_torque_is_the_motor_limit_plus_the_bearing_friction():
@@ -110,7 +120,7 @@ def test_bus_torque_is_the_motor_limit_plus_the_bearing_friction():
     SC2 at its largest wheel torque, README): each motor stays within its limit,
     and the bus gets the command plus the bearings' friction reaction, so
     |tau_rw_C| on y_C exceeds torque_max_Nm by that friction."""
-    params = WheelParams(wheel_speed0_rad_s=(-11.0, -9.0, 14.0, 13.0))
+    params = sc2(wheel_speed0_rad_s=(-11.0, -9.0, 14.0, 13.0))
     unit = ReactionWheelAssembly(params)
     tau_cmd = np.array([0.0, -params.torque_max_Nm, 0.0])
     out = run(unit, tau_cmd, 0.3)   # 15 motor time constants: the lag has settled

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from proxops.units.common.tests.fmu_helpers import Driven, fmu_fixtures
-from proxops.units.common.tests.scenario_data import SCENARIOS, instance_values
+from proxops.units.common.tests.scenario_data import instance_values
 from proxops.units.common.tests.twin_checks import check_fmu_fits_slot
 
 
@@ -60,35 +60,3 @@ def test_bad_parameter_is_reported_by_name(unit):
     unit.initialise()
     assert any(status == 3 and "u_off" in msg for status, msg in unit.messages)
 
-
-# the spacecraft's values each thrusters unit takes from the scenario: its start
-# values describe no spacecraft (README.md, Parameters)
-SYSTEM_VALUES = {"thrusters": {"thrust_N", "Isp_s", "bus_size"}, "thrusters_ideal": {"Isp_s", "torque_arm_m"}}
-
-
-def _runs_of(path):
-    """(label, scenario) of every run a scenario file stands for: itself and, for an
-    error budget, each source's run (its replace/set, on its own scenario file)."""
-    from proxops.master import campaign, scenario as scenario_mod
-    sc = scenario_mod.load(path)
-    yield path.stem, sc
-    if sc.extra.get("analysis", {}).get("error_budget"):
-        for spec in campaign.error_budget_runs(sc, path.parent / "unused"):
-            if spec.label == "benchmark":
-                continue
-            run = scenario_mod.load(spec.overrides.get("scenario") or path)
-            scenario_mod.apply_overrides(run, sets=spec.overrides["sets"], replaces=spec.overrides["replaces"])
-            yield f"{path.stem}: {spec.label}", run
-
-
-@pytest.mark.parametrize("path", sorted(SCENARIOS.glob("*.toml")), ids=lambda p: p.stem)
-def test_every_run_gives_its_thrusters_the_spacecraft_values(path):
-    checked = 0
-    for label, sc in _runs_of(path):
-        inst = sc.instances.get("thrusters")
-        if inst is None or inst.unit not in SYSTEM_VALUES:
-            continue
-        missing = SYSTEM_VALUES[inst.unit] - set(inst.parameters)
-        assert not missing, f"{label}: {inst.unit} gets no {', '.join(sorted(missing))}"
-        checked += 1
-    assert checked or path.stem == "demo"
