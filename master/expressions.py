@@ -40,9 +40,33 @@ def qangle_deg(q1, q2):
     return np.degrees(2.0 * np.arccos(np.clip(d, 0.0, 1.0)))
 
 
+def qerr(q_true, q_est):
+    """Small-rotation error of an estimated attitude, in the estimate's own (child)
+    frame, rad: the rotation vector of q_est^-1 q_true (scalar-first quaternions,
+    q_true = q_est exp(dtheta)), one 3-vector per sample; scipy's Rotation does the
+    quaternion algebra."""
+    from scipy.spatial.transform import Rotation
+
+    one = np.ndim(q_true) == 1 and np.ndim(q_est) == 1   # a single sample (on-line checks)
+    rot = [Rotation.from_quat(np.atleast_2d(np.asarray(q, dtype=float))[:, [1, 2, 3, 0]])
+           for q in (q_true, q_est)]
+    dtheta = (rot[1].inv() * rot[0]).as_rotvec()
+    return dtheta[0] if one else dtheta
+
+
+def nees(err, var):
+    """Normalised estimation error squared with a diagonal covariance: sum_i err_i^2 /
+    var_i over a vector's elements, per sample (chi-square with as many degrees of
+    freedom as elements when the variances are right)."""
+    err, var = np.asarray(err, dtype=float), np.asarray(var, dtype=float)
+    return np.sum(err * err / var, axis=-1)
+
+
 FUNCTIONS = {
     "norm": norm,
     "qangle_deg": qangle_deg,
+    "qerr": qerr,
+    "nees": nees,
     "abs": np.abs,
     "deg": np.degrees,
     "maxabs": lambda v: np.max(np.abs(_rows(v)), axis=1),

@@ -12,6 +12,7 @@ Everything is declared in the scenario (the master knows no spacecraft)::
     # (metrics and plots)
     unit = "m"
     paper = "< 0.01"             # optional reference value shown in the report
+    # chi2_dof = 3               # a chi-square statistic / dof (NEES, NIS): its 95 % band
 
     [[requirements]]
     name = "EE position error at grasp < 1 cm"
@@ -333,9 +334,11 @@ def write_html(path: Path, summary: dict, metric_specs, plots: list[Path], media
         f"<td>{_fmt(r['value'])}</td><td>{esc(str(r['limit']))}</td>"
         f"<td>{esc(_status(r).upper())}{'' if not r.get('reason') else ': ' + esc(r['reason'])}"
         f"</td></tr>" for r in summary.get("requirements", []))
+    bands = summary.get("metric_bands", {})
     met_rows = "".join(
         f"<tr><td>{esc(m['name'])}</td><td>{_fmt(summary['metrics'].get(m['name']))}</td>"
         f"<td>{esc(m.get('unit', ''))}</td><td>{esc(str(m.get('paper', '')))}</td>"
+        f"<td>{esc(_band_text(bands.get(m['name'])))}</td>"
         f"<td>{esc(m.get('description', ''))}</td></tr>" for m in metric_specs)
     imgs = "".join(
         f'<figure><img alt="{esc(p.stem)}" src="data:image/png;base64,'
@@ -355,7 +358,7 @@ figure.cam{{width:310px;margin:0}}figure.cam figcaption{{font-size:12px}}</style
 (seed {summary.get('seed')}, run {esc(str(summary.get('run_id', '')))}).</p>
 <h2>Requirements</h2><table><tr><th>requirement</th><th>value</th><th>limit</th><th>result</th></tr>
 {req_rows}</table>
-<h2>Metrics</h2><table><tr><th>metric</th><th>value</th><th>unit</th><th>paper</th><th>meaning</th></tr>
+<h2>Metrics</h2><table><tr><th>metric</th><th>value</th><th>unit</th><th>paper</th><th>95 % band</th><th>meaning</th></tr>
 {met_rows}</table>
 <h2>Plots</h2>{imgs}
 {media_html}
@@ -364,6 +367,23 @@ figure.cam{{width:310px;margin:0}}figure.cam figcaption{{font-size:12px}}</style
     tmp = path.with_suffix(".html.tmp")
     tmp.write_text(doc)
     tmp.replace(path)
+
+
+def chi2_band(dof: int) -> dict:
+    """The two-sided 95 % band of a chi-square variable with ``dof`` degrees of freedom
+    divided by ``dof`` (a NEES or NIS per dimension: 1 on average for a consistent
+    filter), from scipy.stats.chi2: one sample of it lies inside 95 % of the time."""
+    from scipy.stats import chi2
+
+    lo, hi = chi2.ppf([0.025, 0.975], dof) / dof
+    return {"chi2_dof": int(dof), "p95": [float(lo), float(hi)]}
+
+
+def _band_text(band) -> str:
+    if not band:
+        return ""
+    lo, hi = band["p95"]
+    return f"[{lo:.3g}, {hi:.3g}] (chi2({band['chi2_dof']})/{band['chi2_dof']})"
 
 
 def _status(r) -> str:
@@ -501,6 +521,9 @@ def postprocess(sc, out_dir: Path, summary: dict, pictures: bool = True) -> dict
     plots = make_plots(plot_specs, signals, Path(out_dir) / "plots") if pictures else []
     result = {"description": sc.description, **extra, "metrics": metrics,
               "requirements": requirements}
+    bands = {spec["name"]: chi2_band(spec["chi2_dof"]) for spec in metric_specs if "chi2_dof" in spec}
+    if bands:
+        result["metric_bands"] = bands
     if skipped:
         result["metrics_not_evaluated"] = skipped
     if getattr(sc, "unavailable_consumers", None):

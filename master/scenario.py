@@ -117,7 +117,7 @@ _INSTANCE_KEYS = {"fmu", "unit", "fmi_version", "step", "parameters", "tuning", 
                   "replacement_tuning"}
 _RECORD_KEYS = {"interval", "formats", "instances"}
 _METRIC_KEYS = {"name", "signal", "reduce", "event", "after", "at", "window", "from_first", "until_first",
-                "unit", "paper", "summary_key", "type", "description"}
+                "unit", "paper", "summary_key", "type", "description", "chi2_dof"}
 _REQUIREMENT_KEYS = {"name", "metric", "signal", "max", "min", "equals", "window", "from_first",
                      "until_first", "online", "description", "paper"}
 _PLOT_KEYS = {"name", "title", "signals", "labels", "ylabel", "events", "window", "from_first",
@@ -220,6 +220,8 @@ def _analysis_sections(path, data):
             _window_value(path, spec["window"], where)
         if spec.get("type", "number") not in ("number", "bool"):
             raise _err(path, f"{where}: type must be \"number\" or \"bool\"")
+        if "chi2_dof" in spec:
+            _integer(path, spec["chi2_dof"], f"{where}: chi2_dof", minimum=1)
     names = [m.get("name") for m in data.get("metrics", [])]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
