@@ -108,6 +108,30 @@ def test_every_real_unit_runs_the_first_seconds_within_bounds(real_run):
     assert 0.0 < summary["metrics"]["propellant_kg"] < 0.01  # the real thrusters fired, a little
 
 
+def test_the_navigation_consistency_is_reported_with_its_chi2_band(real_run):
+    """NEES and NIS per run (base/nominal.toml), each in summary.json with its 95 %
+    band of chi2(n)/n (scipy.stats.chi2) and in report.html. The relative estimates
+    (T/C and G/E filters) are consistent within the band on the first seconds, the
+    body-camera NIS well under 1 (its noise model is pessimistic) but not zero: the
+    updates are counted."""
+    summary, out, _ = real_run
+    m, bands = summary["metrics"], summary["metric_bands"]
+    names = {"nav_chaser_pos_nees_mean": 3, "nav_target_att_nees_mean": 3,
+             "nav_grasp_pos_nees_mean": 3, "nav_grasp_att_nees_mean": 3,
+             "nav_chaser_att_nees_mean": 3, "nav_cs_nis_mean": 6, "nav_as_nis_mean": 6,
+             "nav_st_nis_mean": 3}
+    assert {k: bands[k]["chi2_dof"] for k in names} == names
+    for name in ("nav_chaser_pos_nees_mean", "nav_target_att_nees_mean", "nav_grasp_pos_nees_mean",
+                 "nav_grasp_att_nees_mean"):
+        lo, hi = bands[name]["p95"]
+        assert lo < m[name] < hi, (name, m[name], (lo, hi))
+    assert 1e-3 < m["nav_cs_nis_mean"] < 1.0
+    for name in names:
+        assert np.isfinite(m[name]) and m[name] > 0, name
+    lo, hi = bands["nav_cs_nis_mean"]["p95"]
+    assert f"[{lo:.3g}, {hi:.3g}] (chi2(6)/6)" in (out / "report.html").read_text()
+
+
 def test_mcap_has_every_channel_decodable_images_and_the_frames(real_run):
     _, out, data = real_run
     channels = mcap_channels(out / "run.mcap")

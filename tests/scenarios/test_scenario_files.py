@@ -34,6 +34,11 @@ def test_scenario_loads_and_declares_the_summary_metrics(name):
 @pytest.mark.parametrize("nominal,ideal", PAIRS)
 def test_benchmark_and_nominal_share_the_judgement_and_the_wiring_of_plant_and_control(nominal, ideal):
     a, b = read(nominal), read(ideal)
+    # but the navigation's consistency (NEES, NIS: chi2_dof metrics), which the
+    # ideal navigation, without covariance or updates, cannot have
+    consistency = [m for m in a["metrics"] if "chi2_dof" in m]
+    assert len(consistency) >= 4 and all(m["name"].startswith("nav_") for m in consistency)
+    a["metrics"] = [m for m in a["metrics"] if m not in consistency]
     for section in POST_SECTIONS:
         assert a[section] == b[section], f"[[{section}]] differ between {nominal} and {ideal}"
     assert a["scenario"]["stop_time"] == b["scenario"]["stop_time"]
