@@ -129,7 +129,8 @@ def test_every_consumer_reads_only_outputs_its_slot_contract_declares(name):
 _SYSTEM_UNITS = {"navigation": "proxops.units.navigation.model", "camera": "proxops.units.camera.slave",
                  "plant": "proxops.units.plant.variables", "thrusters": "proxops.units.thrusters.slave",
                  "thrusters_ideal": "proxops.units.thrusters_ideal.slave",
-                 "reaction_wheels": "proxops.units.reaction_wheels.slave"}
+                 "reaction_wheels": "proxops.units.reaction_wheels.slave",
+                 "joint_motors": "proxops.units.joint_motors.slave", "encoders": "proxops.units.encoders.slave"}
 
 
 def _runs_of(path):

@@ -30,13 +30,12 @@ N_JOINTS = 7
 
 @dataclass
 class EncoderParams:
-    # Renishaw RESOLUTE ETR on a RESA ring (README.md): read at 26 bits of the up to
-    # 32 bits/rev offered; ±5.49 arcsec system accuracy (the datasheet's worst ring
-    # size) read as 3 sigma; < 10 nm RMS jitter over a 26 mm ring radius
-    counts_per_rev: int = 2 ** 26
+    # the encoder's datasheet figures, no default: the scenario's [system.drives]
+    # (README.md, the Renishaw RESOLUTE ETR the runs have)
+    counts_per_rev: int
+    bias_sigma_rad: float
+    noise_sigma_rad: float
     bias_rad: tuple = field(default_factory=lambda: (0.0,) * N_JOINTS)
-    bias_sigma_rad: float = 5.49 / 3.0 * np.pi / 648000.0
-    noise_sigma_rad: float = 10e-9 / 26e-3
     rate_filter_tau_s: float = 0.0
     seed: int = 0
     motor_side: bool = False      # False: on the joint's output; True: on the motor shaft

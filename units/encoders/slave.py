@@ -1,18 +1,20 @@
-"""FMU slave of the joint encoders (model.py). Defaults: Renishaw RESOLUTE ETR at 26 bits."""
+"""FMU slave of the joint encoders (model.py). The encoder's datasheet figures
+(SYSTEM_PARAMETERS) come from the scenario's [system] table; their start values
+describe no encoder (16 bits, no bias, no jitter), so that the FMU steps standalone."""
 from proxops.units.common.fmu_slave import Param, UnitSlave
 from proxops.units.encoders.model import N_JOINTS, EncoderParams, JointEncoders
 
-_D = EncoderParams()
+SYSTEM_PARAMETERS = ("counts_per_rev", "bias_sigma_rad", "noise_sigma_rad")
 
 
 class EncodersSlave(UnitSlave):
     slot = "encoders"
     parameters = [
-        Param("counts_per_rev", _D.counts_per_rev, type="Integer", min=2, description="counts per joint revolution"),
+        Param("counts_per_rev", 2 ** 16, type="Integer", min=2, description="counts per joint revolution"),
         Param("bias_rad", [0.0] * N_JOINTS, unit="rad", description="constant bias per joint (set explicitly)"),
-        Param("bias_sigma_rad", _D.bias_sigma_rad, unit="rad", min=0.0,
+        Param("bias_sigma_rad", 0.0, unit="rad", min=0.0,
               description="1-sigma random constant bias per joint, drawn once and added to bias_rad"),
-        Param("noise_sigma_rad", _D.noise_sigma_rad, unit="rad", min=0.0,
+        Param("noise_sigma_rad", 0.0, unit="rad", min=0.0,
               description="1-sigma read-head jitter, white per reading, added before quantisation"),
         Param("rate_filter_tau_s", 0.0, unit="s", min=0.0,
               description="time constant of a first-order low-pass on the differenced rate (0: none)"),

@@ -41,15 +41,15 @@ N_JOINTS = 7
 
 @dataclass
 class MotorParams:
-    # maxon EC 45 flat, 70 W, 36 V winding (README.md: catalogue data lines 10-13),
-    # behind a 100:1 gear; the scenario can set each value.
-    resistance_ohm: float = 1.56            # terminal resistance phase to phase
-    inductance_H: float = 0.601e-3          # terminal inductance phase to phase
-    torque_constant_Nm_A: float = 0.057     # motor side
-    back_emf_V_s_rad: float = 60.0 / (2.0 * np.pi * 167.0)  # speed constant 167 rpm/V
-    gear_ratio: float = 100.0
-    bus_voltage_V: float = 28.0
-    torque_max_Nm: float = 10.0             # joint side, paper §2.2
+    # the motor's hardware, no default: the scenario's [system.drives] (README.md,
+    # "Parameters and their source")
+    resistance_ohm: float                   # terminal resistance phase to phase
+    inductance_H: float                     # terminal inductance phase to phase
+    torque_constant_Nm_A: float             # motor side
+    back_emf_V_s_rad: float                 # motor side
+    gear_ratio: float                       # motor turns per joint turn
+    bus_voltage_V: float
+    torque_max_Nm: float                    # joint side
     loop_rate_Hz: float = 1000.0
     kp_V_A: float = 0.18                    # PID gains on the current error: ~12 % overshoot,
     ki_V_As: float = 676.0                  # ~3 ms rise time, settled in ~6 ms (README.md)

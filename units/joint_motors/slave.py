@@ -1,18 +1,25 @@
-"""FMU slave of the seven joint drives (model.py); same parameters for every joint."""
+"""FMU slave of the seven joint drives (model.py); same parameters for every joint.
+The motor's hardware (SYSTEM_PARAMETERS) comes from the scenario's [system] table."""
 from proxops.units.common.fmu_slave import Param, Port, UnitSlave
 from proxops.units.joint_motors.model import JointMotorDrives, MotorParams
+
+SYSTEM_PARAMETERS = ("resistance_ohm", "inductance_H", "torque_constant_Nm_A", "back_emf_V_s_rad", "gear_ratio",
+                     "bus_voltage_V", "torque_max_Nm")
 
 
 class JointMotorsSlave(UnitSlave):
     slot = "joint_motors"
     parameters = [
-        Param("resistance_ohm", 1.2, unit="Ohm", min=1e-9, description="winding resistance"),
+        # the motor's hardware (SYSTEM_PARAMETERS): the scenario's [system]; the start
+        # values describe no motor (1 ohm, 1 mH, 1 N m/A, no back-EMF, direct drive,
+        # 100 V, 100 N m), so that the FMU steps standalone
+        Param("resistance_ohm", 1.0, unit="Ohm", min=1e-9, description="winding resistance"),
         Param("inductance_H", 1.0e-3, unit="H", min=1e-12, description="winding inductance"),
-        Param("torque_constant_Nm_A", 0.05, unit="N.m/A", min=1e-12, description="motor torque constant kt"),
-        Param("back_emf_V_s_rad", 0.05, unit="V.s/rad", min=0.0, description="back-EMF constant ke"),
-        Param("gear_ratio", 100.0, unit="1", min=1e-9, description="motor turns per joint turn"),
-        Param("bus_voltage_V", 28.0, unit="V", min=1e-9, description="drive supply voltage (PID output limit)"),
-        Param("torque_max_Nm", 10.0, unit="N.m", min=1e-9, description="joint torque limit (paper §2.2)"),
+        Param("torque_constant_Nm_A", 1.0, unit="N.m/A", min=1e-12, description="motor torque constant kt"),
+        Param("back_emf_V_s_rad", 0.0, unit="V.s/rad", min=0.0, description="back-EMF constant ke"),
+        Param("gear_ratio", 1.0, unit="1", min=1e-9, description="motor turns per joint turn"),
+        Param("bus_voltage_V", 100.0, unit="V", min=1e-9, description="drive supply voltage (PID output limit)"),
+        Param("torque_max_Nm", 100.0, unit="N.m", min=1e-9, description="joint torque limit"),
         Param("loop_rate_Hz", 1000.0, unit="Hz", min=1e-3, description="rate of the digital current loop"),
         Param("kp_V_A", 0.3, unit="V/A", min=0.0, description="proportional gain on the current error"),
         Param("ki_V_As", 520.0, unit="V/A.s", min=0.0, description="integral gain"),

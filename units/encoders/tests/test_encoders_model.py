@@ -2,7 +2,16 @@
 import numpy as np
 import pytest
 
+from proxops.units.common.tests.scenario_data import instance_values
 from proxops.units.encoders.model import EncoderParams, JointEncoders
+from proxops.units.encoders.slave import SYSTEM_PARAMETERS
+
+
+def resolute(scenario: str = "sc2", **changes) -> EncoderParams:
+    """The scenario's encoder (its [system.drives] on the encoders instance)."""
+    given = instance_values(scenario, "encoders")
+    return EncoderParams(**{**{name: given[name] for name in SYSTEM_PARAMETERS}, **changes})
+
 
 Q0 = np.array([0.1, -0.7, 1.3, 0.0, 2.5, -3.0, 0.456789])
 
@@ -37,10 +46,10 @@ def test_rate_is_the_difference_of_successive_readings():
 
 
 def test_bias_is_constant_and_seeded():
-    a, b, c = (JointEncoders(EncoderParams(seed=s)) for s in (1, 1, 2))
+    a, b, c = (JointEncoders(resolute(seed=s)) for s in (1, 1, 2))
     np.testing.assert_array_equal(a.bias, b.bias)
     assert not np.allclose(a.bias, c.bias)
-    quiet = JointEncoders(EncoderParams(seed=1, noise_sigma_rad=0.0))
+    quiet = JointEncoders(resolute(seed=1, noise_sigma_rad=0.0))
     first = quiet.step(0.0, 0.01, Q0)["q_meas"]
     again = quiet.step(0.01, 0.01, Q0)["q_meas"]
     np.testing.assert_array_equal(first, again)
@@ -48,9 +57,9 @@ def test_bias_is_constant_and_seeded():
 
 def test_bad_input_is_named():
     with pytest.raises(ValueError, match="encoder input q"):
-        JointEncoders(EncoderParams()).step(0.0, 0.01, np.zeros(6))
+        JointEncoders(resolute()).step(0.0, 0.01, np.zeros(6))
     with pytest.raises(ValueError, match="counts_per_rev"):
-        JointEncoders(EncoderParams(counts_per_rev=1))
+        JointEncoders(resolute(counts_per_rev=1))
 
 
 def test_rate_filter_reduces_the_quantisation_noise_and_keeps_the_mean():
@@ -67,23 +76,26 @@ def test_rate_filter_reduces_the_quantisation_noise_and_keeps_the_mean():
     np.testing.assert_allclose(filtered.mean(axis=0), qd_true, atol=2e-4)
 
 
-def test_defaults_are_the_named_encoder():
-    p = EncoderParams()
+@pytest.mark.parametrize("scenario", ["sc1", "sc2"])
+def test_the_scenarios_encoder_is_the_named_encoder(scenario):
+    """Both scenarios give the datasheet's figures (README.md): 26 of 32 bits,
+    +-5.49 arcsec as 3 sigma, 10 nm RMS jitter on a 26 mm ring radius."""
+    p = resolute(scenario)
     assert p.counts_per_rev == 2 ** 26
-    assert p.bias_sigma_rad == pytest.approx(8.87e-6, rel=1e-3)     # 5.49 arcsec / 3
-    assert p.noise_sigma_rad == pytest.approx(3.85e-7, rel=1e-2)    # 10 nm on a 26 mm radius
+    assert p.bias_sigma_rad == pytest.approx(np.deg2rad(5.49 / 3600.0) / 3.0, rel=1e-12)
+    assert p.noise_sigma_rad == pytest.approx(10e-9 / 26e-3, rel=1e-12)
 
 
 def test_jitter_has_its_standard_deviation_and_is_seeded():
     q = np.full(7, 0.3)
-    enc = JointEncoders(EncoderParams(bias_sigma_rad=0.0, seed=5))
+    enc = JointEncoders(resolute(bias_sigma_rad=0.0, seed=5))
     readings = np.array([enc.read(q) for _ in range(4000)])
     sigma = enc.p.noise_sigma_rad
     # 26-bit counts (9.4e-8 rad) are a quarter of the jitter: quantisation adds delta^2/12
     expected = np.sqrt(sigma ** 2 + enc.count_rad ** 2 / 12)
     assert readings.std(axis=0) == pytest.approx(np.full(7, expected), rel=0.05)
     np.testing.assert_allclose(readings.mean(axis=0), q, atol=4 * sigma / np.sqrt(4000) + enc.count_rad)
-    again = JointEncoders(EncoderParams(bias_sigma_rad=0.0, seed=5))
+    again = JointEncoders(resolute(bias_sigma_rad=0.0, seed=5))
     np.testing.assert_array_equal(np.array([again.read(q) for _ in range(4000)]), readings)
-    other = JointEncoders(EncoderParams(bias_sigma_rad=0.0, seed=6))
+    other = JointEncoders(resolute(bias_sigma_rad=0.0, seed=6))
     assert not np.array_equal(other.read(q), readings[0])

@@ -4,7 +4,9 @@ import pytest
 
 from proxops.units.build import build_unit
 from proxops.units.common.tests.fmu_helpers import Driven
+from proxops.units.common.tests.scenario_data import instance_values
 from proxops.units.common.tests.twin_checks import check_fmu_fits_slot
+from proxops.units.joint_motors.slave import SYSTEM_PARAMETERS
 
 
 @pytest.fixture(scope="module")
@@ -14,7 +16,12 @@ def fmu():
 
 @pytest.fixture
 def unit(fmu):
+    """The FMU with SC2's motor (the scenario's [system.drives] on its motors
+    instance); no position loop."""
     d = Driven(fmu)
+    given = instance_values("sc2", "motors")
+    for name in SYSTEM_PARAMETERS:
+        d.set(name, given[name])
     yield d
     d.close()
 

@@ -3,12 +3,13 @@ import numpy as np
 import pytest
 
 from proxops.units.joint_motors.model import JointMotorDrives, MotorParams
+from proxops.units.joint_motors.tests.maxon import motor
 
 ZERO = np.zeros(7)
 
 
 def step_response(command_Nm: float, duration_s: float, dt_s: float, qd=ZERO, params=None):
-    drives = JointMotorDrives(params or MotorParams())
+    drives = JointMotorDrives(params or motor())
     cmd = np.full(7, command_Nm)
     n = round(duration_s / dt_s)
     return np.array([drives.step(k * dt_s, dt_s, cmd, qd)["tau_q"] for k in range(n)])
@@ -40,7 +41,7 @@ def test_torque_never_exceeds_the_joint_limit(command):
 
 
 def test_back_emf_limits_torque_at_speed():
-    p = MotorParams()
+    p = motor()
     rate = 27.0 / (p.back_emf_V_s_rad * p.gear_ratio)  # emf = ke N qd = 27 V of the 28 V bus
     qd = np.full(7, rate)
     tau = step_response(8.0, 0.1, 0.001, qd=qd)[:, 0]
@@ -65,9 +66,9 @@ def test_outputs_do_not_depend_on_the_communication_step():
 
 def test_bad_inputs_and_parameters_are_named():
     with pytest.raises(ValueError, match="qd"):
-        JointMotorDrives(MotorParams()).step(0.0, 0.01, ZERO, np.zeros(6))
+        JointMotorDrives(motor()).step(0.0, 0.01, ZERO, np.zeros(6))
     with pytest.raises(ValueError, match="inductance_H"):
-        JointMotorDrives(MotorParams(inductance_H=0.0))
+        JointMotorDrives(motor(inductance_H=0.0))
 
 
 def _light_joint_loop(params: MotorParams, inertia_kg_m2=0.01, dt_s=0.01, n_steps=100):
@@ -88,9 +89,9 @@ def _light_joint_loop(params: MotorParams, inertia_kg_m2=0.01, dt_s=0.01, n_step
 def test_back_emf_feedforward_keeps_a_light_joint_loop_stable():
     # SC2's wrist link: without the feedforward the PID's back-EMF rejection acts as
     # a delayed damper of ~20 N m/(rad/s) and the loop diverges (seen in the scenario)
-    qd, _ = _light_joint_loop(MotorParams(emf_feedforward=False))
+    qd, _ = _light_joint_loop(motor(emf_feedforward=False))
     assert np.all(np.abs(qd) > 1.0)
-    qd, qd_ideal = _light_joint_loop(MotorParams())
+    qd, qd_ideal = _light_joint_loop(motor())
     np.testing.assert_allclose(qd, qd_ideal, atol=0.02)  # the joint follows the torque
 
 

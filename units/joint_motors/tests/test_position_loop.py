@@ -10,7 +10,8 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.signal import cont2discrete
 
-from proxops.units.joint_motors.model import JointMotorDrives, MotorParams
+from proxops.units.joint_motors.model import JointMotorDrives
+from proxops.units.joint_motors.tests.maxon import motor
 
 DT_S = 0.01                  # the exchange step: the loop's sample period
 INERTIA_KGM2 = 0.4           # a wrist joint: 0.214 reflected rotor + link
@@ -22,7 +23,7 @@ STEP_RAD = 0.01
 
 def joint_response(position_loop: bool, coulomb_Nm: float, duration_s: float = 6.0):
     """Joint angle at each exchange after a STEP_RAD reference step."""
-    drives = JointMotorDrives(MotorParams(position_loop=position_loop, **GAINS))
+    drives = JointMotorDrives(motor(position_loop=position_loop, **GAINS))
     state = np.zeros(2)                     # angle, rate (rigid joint: motor = link)
     q_ref = np.full(7, STEP_RAD)
     angles = []
@@ -84,7 +85,7 @@ def test_linear_part_follows_the_discrete_closed_loop():
 
 
 def test_loop_is_off_without_a_reference():
-    drives = JointMotorDrives(MotorParams(position_loop=True, **GAINS))
+    drives = JointMotorDrives(motor(position_loop=True, **GAINS))
     tau = drives.step(0.0, DT_S, np.zeros(7), np.zeros(7), np.zeros(7), np.full(7, 1.0), np.zeros(7),
                       ref_valid=False)["tau_q"]
     np.testing.assert_array_equal(tau, 0.0)

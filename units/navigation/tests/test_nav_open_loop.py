@@ -10,6 +10,7 @@ import pytest
 from proxops.master.runner import run_scenario
 from proxops.units.common import quaternion as quat
 from proxops.units.common.tests.scenario_data import SC2, instance_parameters
+from proxops.units.encoders.slave import SYSTEM_PARAMETERS as ENC_SYSTEM
 from proxops.units.navigation.model import SYSTEM_PARAMETERS as NAV_SYSTEM
 from proxops.units.navigation.tests.scenario_params import nav_parameters
 from proxops.units.plant.variables import SYSTEM_PARAMETERS as PLANT_SYSTEM
@@ -33,6 +34,7 @@ def _table(params: dict) -> str:
 
 PLANT = _table(instance_parameters(SC2, "plant", PLANT_SYSTEM))
 NAV = _table(instance_parameters(SC2, "nav", NAV_SYSTEM))
+ENC = _table(instance_parameters(SC2, "encoders", ENC_SYSTEM))
 
 
 SCENARIO = f"""
@@ -82,6 +84,7 @@ step = 1.0
 [instance.enc]
 unit = "encoders"
 step = 0.01
+parameters = {ENC}
 
 [instance.cs]
 unit = "camera_ideal"
