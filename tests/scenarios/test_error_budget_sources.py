@@ -62,7 +62,10 @@ def test_the_bldc_source_runs_the_drives_of_the_nominal_run(nominal, ideal):
     plant, nom_plant = bldc["plant"].parameters, nom["plant"].parameters
     assert bench["plant"].parameters["drive_model"] == 0
     assert plant["drive_model"] == nom_plant["drive_model"] == 1
-    for key in ("tau_coulomb", "tau_breakaway", "b_visc"):
-        assert plant[key] == nom_plant[key], key
-    for key in ("slosh_enabled", "gravity_gradient", "j2", "third_body", "srp", "drag"):
+    switches = ("slosh_enabled", "gravity_gradient", "j2", "third_body", "srp", "drag")
+    for key in switches:
         assert plant[key] == bench["plant"].parameters[key] is False, key
+    # every other plant value the nominal's: the drive data (gear, rotor, friction) included
+    assert {k: v for k, v in plant.items() if k not in switches} == \
+        {k: v for k, v in nom_plant.items() if k not in switches}
+    assert {"tau_coulomb", "b_visc"} <= set(nom_plant)
