@@ -66,7 +66,8 @@ SYSTEM_PARAMETERS = ("m_C", "I_C_C", "r_Ccom_C", "bus_dim_C", "array_dim_C", "r_
                      "l_arm", "m_link", "r_link", "r_A0_C", "q_C_A0",
                      "n_tanks", "r_tank1_C", "r_tank2_C", "m_slosh", "f_slosh", "zeta_slosh",
                      "m_T", "I_Tbus_T", "bus_dim_T", "m_panel", "panel_dim", "l_beam", "f_flex", "zeta_flex",
-                     "r_G_T", "q_T_G", "target_hold", "orbit_alt", "orbit_inc", "orbit_raan", "orbit_u0",
+                     "r_G_T", "q_T_G", "target_hold", "hold_wn", "hold_zeta", "cap_pos_tol", "cap_vel_tol", "C_r",
+                     "C_d", "orbit_alt", "orbit_inc", "orbit_raan", "orbit_u0",
                      "r_C_O0", "q_O_C0", "q0", "r_T_O0", "q_O_T0", "w_TO_T0") + DRIVE_PARAMETERS
 
 
@@ -147,8 +148,8 @@ def _parameters() -> list[Var]:
         P("r_G_T", [-0.5, 0.0, 0.0], "m", "grasping point in T"),
         P("q_T_G", Q_Z_TO_X, "1", "grasping frame attitude (z_G into the target)"),
         P("target_hold", False, None, "target AOCS holds q_O_T0 (SC1); switched off at capture", "Boolean"),
-        P("hold_wn", 0.2, "rad/s", "target attitude hold bandwidth"),
-        P("hold_zeta", 0.9, "1", "target attitude hold damping"),
+        P("hold_wn", 1.0, "rad/s", "target attitude hold bandwidth"),
+        P("hold_zeta", 1.0, "1", "target attitude hold damping"),
         # orbit and environment
         P("orbit_alt", 500e3, "m", "reference circular orbit altitude above R_E"),
         P("orbit_inc", 0.0, "rad", "reference orbit inclination"),
@@ -172,15 +173,15 @@ def _parameters() -> list[Var]:
           "Boolean"),
         P("sun_dir_I", [1.0, 0.0, 0.0], "1", "direction to the Sun in I (normalised) when sun_ephemeris is false"),
         P("P_srp", 4.56e-6, "N/m2", "solar pressure at 1 AU"),
-        P("C_r", 1.3, "1", "reflectivity coefficient"),
+        P("C_r", 1.0, "1", "reflectivity coefficient (1: absorbs all)"),
         P("rho_ref", 3.019e-15, "kg/m3", "density at h_ref (Vallado table, 1000 km)"),
         P("h_ref", 1000e3, "m", "reference altitude of the exponential atmosphere"),
         P("H_scale", 268e3, "m", "density scale height"),
-        P("C_d", 2.2, "1", "drag coefficient"),
+        P("C_d", 2.0, "1", "drag coefficient"),
         P("w_E", 7.2921159e-5, "rad/s", "Earth rotation rate (co-rotating atmosphere)"),
         # capture and contact
-        P("cap_pos_tol", 0.03, "m", "capture envelope: max |r_E - r_G|"),
-        P("cap_vel_tol", 0.05, "m/s", "capture envelope: max |v_E - v_G|"),
+        P("cap_pos_tol", 0.01, "m", "capture envelope: max |r_E - r_G|"),
+        P("cap_vel_tol", 0.01, "m/s", "capture envelope: max |v_E - v_G|"),
         P("contact_margin", 0.0, "m", "contact flag when clearance <= this"),
         # integrator
         P("h_int", 1e-3, "s", "maximum internal step (each communication step is split evenly)"),

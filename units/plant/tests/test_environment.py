@@ -64,7 +64,7 @@ def test_solar_pressure_pushes_the_target_away_from_the_sun(lib):
     plant.initialize()
     plant.step(100.0)
     area = 1.0 + 2 * 1.0  # bus face + two panels face-on (z_T thin)
-    expected = 4.56e-6 * 1.3 * area / 150.0 * 100.0
+    expected = 4.56e-6 * plant.get("C_r") * area / 150.0 * 100.0
     np.testing.assert_allclose(plant.get("v_T_O"), [0, 0, expected], rtol=1e-6, atol=1e-15)
 
 
@@ -81,7 +81,7 @@ def test_solar_pressure_comes_from_the_ephemeris_sun(lib, epoch_jd):
     v_I = quat.rotate(_q_I_O(plant), plant.get("v_T_O"))
     bus, panels = np.array([1.0, 1.0, 1.0]), 2 * np.array([0.01 * 1.0, 1.0 * 0.01, 1.0 * 1.0])
     area = float((bus + panels) @ np.abs(s_T))   # box faces [yz, xz, xy] seen along s_T
-    np.testing.assert_allclose(v_I, -4.56e-6 * 1.3 * area / 150.0 * 10.0 * s_I, rtol=1e-6, atol=1e-15)
+    np.testing.assert_allclose(v_I, -4.56e-6 * plant.get("C_r") * area / 150.0 * 10.0 * s_I, rtol=1e-6, atol=1e-15)
 
 
 def test_drag_decelerates_along_track(lib):
@@ -96,7 +96,7 @@ def test_drag_decelerates_along_track(lib):
     rho = 3.019e-15 * np.exp(-(1210e3 - 1000e3) / 268e3)
     speed = R_ORBIT * N
     area = 1.0 + 2 * 1.0 * 0.01  # bus face and the panels' edges, flying along x_T
-    expected = 0.5 * rho * 2.2 * area * speed**2 / 150.0 * 100.0
+    expected = 0.5 * rho * plant.get("C_d") * area * speed**2 / 150.0 * 100.0
     assert dv[0] < 0  # against the motion
     assert -dv[0] == pytest.approx(expected, rel=0.15)  # co-rotating atmosphere: a few % off
     assert abs(dv[1]) < 0.2 * abs(dv[0])
@@ -249,7 +249,7 @@ def test_solar_pressure_torque_from_the_centre_of_pressure(lib):
                        r_Tcom_T=[offset, 0.0, 0.0])
     plant.initialize()
     plant.step(100.0)
-    F = 4.56e-6 * 1.3 * (1.0 + 2 * 1.0)  # bus face and two panels face-on
+    F = 4.56e-6 * plant.get("C_r") * (1.0 + 2 * 1.0)  # bus face and two panels face-on
     c_T, I_c = _target_about_com(t, [offset, 0.0, 0.0])
     tau_y = c_T[0] * F                    # -c x F with c along x_T, F along z_T
     d = t.beam_length_m + 0.5 * t.panel_dims_m[1] + 0.5 * t.bus_dims_m[1]
