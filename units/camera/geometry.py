@@ -22,6 +22,7 @@ class Poses:
     q_O_T: np.ndarray
     q_arm: np.ndarray | None = None  # joint angles (rad), for the arm's self-occlusion
     r_sun_I: np.ndarray | None = None  # geocentric Sun (m), the plant's; None: the camera's sun_dir_I
+    r_C_I: np.ndarray | None = None  # chaser centre in I (m), the plant's orbit; None: the camera's own circular orbit
 
 
 def camera_from_target(p: Poses, r_S_B, R_B_S) -> tuple[np.ndarray, np.ndarray]:

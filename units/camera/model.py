@@ -62,8 +62,9 @@ class CameraConfig:
     # (valid = false): an outage of the sensor or its processing
     outage_start_s: float = -1.0
     outage_end_s: float = -1.0
-    # sun: 0 = fixed sun_dir_O (Optics); 1 = sun_dir_I seen from the circular
-    # reference orbit at the image time, with the plant's cylindrical Earth shadow
+    # sun: 0 = fixed sun_dir_O (Optics); 1 = the plant's Sun (or sun_dir_I) seen
+    # from the plant's orbit (the r_C_I input; else the circular reference
+    # orbit) at the image time, with the plant's cylindrical Earth shadow
     sun: "SunModel | None" = None
     # the chaser's arm drawn over the target (self-occlusion), from the joint
     # angles input: None = not drawn
@@ -144,7 +145,7 @@ class CameraModel:
         """Unit vector toward the sun in O and whether the target is sunlit."""
         if self.cfg.sun is None:
             return self.cfg.optics.sun_dir_O, True
-        return self.cfg.sun.sun_O(t_s, p.r_T_O, p.r_sun_I)
+        return self.cfg.sun.sun_O(t_s, p.r_T_O, p.r_sun_I, p.r_C_I, p.r_B_O)
 
     def view(self, p: Poses, t_s: float = 0.0) -> rd.View:
         R_S_T, r_T_S = camera_from_target(p, self.r_S_B_true, self.R_B_S)
@@ -157,16 +158,23 @@ class CameraModel:
 
     def _earth(self, p: Poses, sun_O, lit: bool):
         """The Earth seen from the camera: its centre is R below O's origin
-        (+z_O is nadir); radiance = Earth albedo x the sun's elevation at the
-        point below the chaser (0 when the chaser is in the shadow: night side)."""
-        R = self.cfg.earth_orbit_radius_m
-        if R <= 0.0:
+        (+z_O is nadir; R the reference orbit's radius), or, given the plant's
+        chaser position r_C_I, |r_C_I| below the host (the host taken as the
+        chaser, and z_O as its vertical: the plant's O is the LVLH of its
+        own J2 reference point, within |r_C_O| / R of it); radiance = Earth
+        albedo x the sun's elevation at the point below the chaser (0 when
+        the chaser is in the shadow: night side)."""
+        if self.cfg.earth_orbit_radius_m <= 0.0:
             return None
         from proxops.units.common.frames import R_EARTH
         R_O_B = quat.dcm(p.q_O_B)
         R_O_S = R_O_B @ self.R_B_S
         r_S_O = np.asarray(p.r_B_O, float) + R_O_B @ self.r_S_B_true
-        e_O = np.array([0.0, 0.0, R]) - r_S_O
+        if p.r_C_I is None:
+            c_O = np.array([0.0, 0.0, self.cfg.earth_orbit_radius_m])
+        else:
+            c_O = np.asarray(p.r_B_O, float) + np.array([0.0, 0.0, float(np.linalg.norm(p.r_C_I))])
+        e_O = c_O - r_S_O
         dist = float(np.linalg.norm(e_O))
         e_O = e_O / dist
         radiance = rd.ALBEDO_EARTH * max(0.0, float(-e_O @ sun_O)) if lit else 0.0
@@ -396,12 +404,12 @@ class SunModel:
     """The sun as the plant sees it (units/plant/src/environment.c): the
     plant's ephemeris Sun r_sun_I when the input carries it (else a fixed
     direction sun_dir_I in I, the plant's parameter of the same name), and the
-    cylindrical Earth shadow -- a point is in shadow when it is behind the
-    Earth (r_I . s < 0) and within R_E of the Earth-sun line. O is the LVLH
-    frame of the circular reference orbit (units/common/frames.py), so the sun
-    turns in O at the orbital rate (360 deg per orbit: 3.6 deg/min in LEO). The
-    plant's O follows the J2-perturbed orbit; over a run of minutes the node
-    moves by < 1e-4 rad, far below what the shading can show."""
+    plant's cylindrical Earth shadow (README, "Sun and Earth shadow").
+
+    Where the scene is: from the plant's chaser position r_C_I when the input
+    carries it (the plant's J2 orbit), else from the camera's circular
+    reference orbit (units/common/frames.py). O turns with the orbit, so the
+    sun turns in O at the orbital rate (360 deg per orbit: 3.6 deg/min in LEO)."""
 
     sun_dir_I: np.ndarray
     orbit: object  # units.common.frames.CircularOrbit
@@ -413,15 +421,42 @@ class SunModel:
             raise ValueError(f"sun_dir_I must be a non-zero vector, got {self.sun_dir_I!r}")
         object.__setattr__(self, "sun_dir_I", s / n)
 
-    def sun_O(self, t_s: float, r_P_O, r_sun_I=None) -> tuple[np.ndarray, bool]:
+    def frame_I(self, t_s: float, r_C_I=None, r_B_O=None) -> tuple[np.ndarray, np.ndarray]:
+        """R_I_O and the position in I of O's origin. Without r_C_I: the
+        circular reference orbit's. With the plant's chaser position r_C_I
+        (the host B at r_B_O taken as the chaser C: exact for a camera on the
+        bus; an arm camera within the arm's reach of C, SC2 2.8 m, SC1 4.3 m,
+        moves the shadow edge by 0.4 ms at 7.3 km/s, 1.4 ms at 3.1 km/s): z_O the nadir of r_C_I, y_O minus the circular orbit's
+        normal made orthogonal to it (the plant's O is the LVLH of its J2
+        orbit, whose plane turns by < 1e-4 rad in a run of minutes), and O's
+        origin r_C_I - R_I_O r_B_O."""
+        if r_C_I is None:
+            r0_I, _ = self.orbit.state_I(t_s)
+            return self.orbit.dcm_I_O(t_s), r0_I
+        r_C_I = np.asarray(r_C_I, dtype=float)
+        z = -r_C_I / float(np.linalg.norm(r_C_I))
+        y = self.orbit.dcm_I_O(t_s)[:, 1]  # the circular orbit's y_O (minus its normal)
+        y = y - (y @ z) * z
+        y = y / float(np.linalg.norm(y))
+        R_I_O = np.column_stack((np.cross(y, z), y, z))
+        return R_I_O, r_C_I - R_I_O @ np.asarray(r_B_O, dtype=float)
+
+    def sun_O(self, t_s: float, r_P_O, r_sun_I=None, r_C_I=None, r_B_O=None) -> tuple[np.ndarray, bool]:
         """Sun direction in O and whether the point r_P_O is lit; from the
         plant's ephemeris Sun r_sun_I when given (geocentric direction, as the
-        plant's SRP and shadow take it), else the fixed sun_dir_I."""
-        from proxops.units.common.frames import R_EARTH
-        R_I_O = self.orbit.dcm_I_O(t_s)
-        r0_I, _ = self.orbit.state_I(t_s)
+        plant's SRP and shadow take it), else the fixed sun_dir_I; the orbit
+        from r_C_I (with the host's r_B_O) when given (frame_I)."""
+        R_I_O, r0_I = self.frame_I(t_s, r_C_I, r_B_O)
         r_I = r0_I + R_I_O @ np.asarray(r_P_O, dtype=float)
         s = self.sun_dir_I if r_sun_I is None else np.asarray(r_sun_I, float) / float(np.linalg.norm(r_sun_I))
-        along = float(r_I @ s)
-        lit = along >= 0.0 or float(np.linalg.norm(r_I - along * s)) >= R_EARTH
-        return R_I_O.T @ s, lit
+        return R_I_O.T @ s, not in_earth_shadow(r_I, s)
+
+
+def in_earth_shadow(r_I, s_I) -> bool:
+    """The plant's cylindrical Earth shadow (units/plant/src/environment.c,
+    in_shadow): the point r_I (geocentric, in I) is in shadow when it is
+    behind the Earth (r_I . s < 0) and within R_E of the Earth-Sun line of
+    the unit Sun direction s_I."""
+    from proxops.units.common.frames import R_EARTH
+    along = float(r_I @ s_I)
+    return along < 0.0 and float(np.linalg.norm(r_I - along * s_I)) < R_EARTH

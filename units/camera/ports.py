@@ -28,12 +28,14 @@ def poses(u) -> Poses:
     """Host (B) and target (T) poses in O from the slot's input ports."""
     return Poses(finite("r_B_O", u["r_B_O"]), unit_quaternion("q_O_B", u["q_O_B"]),
                  finite("r_T_O", u["r_T_O"]), unit_quaternion("q_O_T", u["q_O_T"]),
-                 finite("q_arm", u["q_arm"]) if "q_arm" in u else None, _sun(u))
+                 finite("q_arm", u["q_arm"]) if "q_arm" in u else None,
+                 _optional(u, "r_sun_I"), _optional(u, "r_C_I"))
 
 
-def _sun(u) -> np.ndarray | None:
-    """The plant's Sun when the port carries one (its start value is zero)."""
-    if "r_sun_I" not in u:
+def _optional(u, name) -> np.ndarray | None:
+    """The plant's vector (the Sun r_sun_I, the chaser's position r_C_I) when
+    the port carries one; None when absent or at its start value, zero."""
+    if name not in u:
         return None
-    r = finite("r_sun_I", u["r_sun_I"])
+    r = finite(name, u[name])
     return r if np.any(r != 0.0) else None

@@ -220,3 +220,91 @@ def test_earth_limb_on_the_coarse_grid_is_where_every_ray_puts_it():
     rows_exact, rows_drawn = exact.sum(axis=0), drawn.sum(axis=0)  # limb height per column
     d = np.abs(rows_exact - rows_drawn)
     assert d.max() <= 2 and d.mean() < 0.05
+
+
+@pytest.fixture(scope="module")
+def plant_lib():
+    from proxops.units.plant.cmodel import load_library
+    return load_library()
+
+
+@pytest.mark.parametrize("azimuth_rad", [0.0, 2.2, 4.4])
+def test_the_cameras_shadow_is_the_plants_at_the_plants_positions(plant_lib, azimuth_rad):
+    """Oracle: the plant itself (its C model, the code of its FMU) with SRP on:
+    its target gets no solar pressure exactly where its Earth shadow is. The
+    target is put at the angle beta from the anti-Sun direction, 1e-4 rad
+    (~ 500 m at 1210 km) inside or outside the cylinder's edge asin(R_E / r)
+    -- a conical umbra would be ~ 18 km narrower there -- or just either side
+    of the terminator plane, around the Sun line at three azimuths (polar
+    reference orbits through that point; free space: no gravity, so the 0.01 s
+    step moves it by 75 m). The camera's sun model, given the plant's r_sun_I
+    and r_C_I, must call the target lit where the plant pushes it and dark
+    where it does not, although its own circular orbit is elsewhere."""
+    from proxops.units.plant.tests.scenario_plant import scenario_plant
+    from proxops.units.plant.tests.test_environment import RIGID_TARGET
+    jd = 2461041.5
+    probe = scenario_plant(plant_lib, gravity=False, epoch_jd=jd)
+    probe.initialize()
+    s = probe.get("r_sun_I") / np.linalg.norm(probe.get("r_sun_I"))
+    r = R_EARTH + probe.get("orbit_alt")
+    e1 = np.cross(s, [0.0, 0.0, 1.0])
+    e1 /= np.linalg.norm(e1)
+    e = np.cos(azimuth_rad) * e1 + np.sin(azimuth_rad) * np.cross(s, e1)
+    edge = np.arcsin(R_EARTH / r)
+    camera_sun = SunModel(np.array([1.0, 0.0, 0.0]), LEO)  # its own sun and orbit are not the plant's
+    verdicts = {}
+    for beta in (edge - 1e-4, edge + 1e-4, 0.5 * np.pi - 1e-3, 0.5 * np.pi + 1e-3, 0.3):
+        u = -np.cos(beta) * s + np.sin(beta) * e
+        where = dict(orbit_inc=0.5 * np.pi, orbit_raan=float(np.arctan2(u[1], u[0])),
+                     orbit_u0=float(np.arctan2(u[2], np.hypot(u[0], u[1]))))
+        plant = scenario_plant(plant_lib, gravity=False, **RIGID_TARGET, srp=True, epoch_jd=jd, h_int=0.01, **where)
+        plant.initialize()
+        cam = {k: plant.get(k) for k in ("r_sun_I", "r_C_I", "r_C_O", "r_T_O")}
+        plant.step(0.01)
+        plant_lit = bool(np.any(plant.get("v_T_O") != 0.0))
+        _, lit = camera_sun.sun_O(0.0, cam["r_T_O"], cam["r_sun_I"], cam["r_C_I"], cam["r_C_O"])
+        assert lit == plant_lit, f"beta = {beta:.6f} rad: camera lit {lit}, plant SRP on {plant_lit}"
+        verdicts[beta] = lit
+        _, own_lit = camera_sun.sun_O(0.0, cam["r_T_O"], cam["r_sun_I"])
+        verdicts[("own", beta)] = own_lit
+    # both sides of the edge were reached, and the camera's own orbit alone
+    # would not have put the target where the plant has it
+    assert verdicts[edge + 1e-4] and not verdicts[edge - 1e-4] and not verdicts[0.3]
+    assert any(verdicts[("own", b)] != verdicts[b] for b in verdicts if not isinstance(b, tuple))
+
+
+def test_the_plants_orbit_places_the_earth_and_the_sun_in_O():
+    """Given r_C_I, O is the LVLH of that position (z_O nadir) and the Earth's
+    centre is |r_C_I| below the host, whatever the camera's own orbit: the
+    Earth view is the one the camera's own orbit gives when that orbit is put
+    at the same place (the circular orbit through r_C_I, same plane);
+    unconnected (ports: zero start value) the camera keeps its own orbit."""
+    from proxops.units.camera.geometry import Poses as P
+    from proxops.units.camera.ports import poses as poses_from_ports
+    R = R_EARTH + 1210e3 + 9.0e3  # the J2 orbit's radius off the circle's by km
+    here = CircularOrbit(R, np.deg2rad(88.0), 0.0, 0.7)
+    r_C_I = here.state_I(0.0)[0]
+    s_I = np.array([0.3, -0.8, 0.52]) / np.linalg.norm([0.3, -0.8, 0.52])
+    elsewhere = SunModel(s_I, LEO)  # the same plane, another radius, another phase
+    at_here = SunModel(s_I, here)
+    r_B_O = np.array([-2.5, 0.1, 0.05])
+    for t in (0.0, 300.0):
+        R_I_O, r0_I = elsewhere.frame_I(t, r_C_I, r_B_O)
+        R_ref, r0_ref = at_here.frame_I(0.0)
+        np.testing.assert_allclose(R_I_O, R_ref, atol=1e-12)
+        np.testing.assert_allclose(r0_I + R_I_O @ r_B_O, r_C_I, rtol=0, atol=1e-6)
+        s_O, lit = elsewhere.sun_O(t, np.zeros(3), s_I, r_C_I, r_B_O)
+        np.testing.assert_allclose(s_O, R_ref.T @ s_I, atol=1e-12)
+    model = CameraModel(cameras.sc2_body(earth_orbit_radius_m=LEO.radius_m))
+    q_down = quat.from_dcm(np.column_stack(([1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0])) @ model.R_B_S.T)
+    u = {"r_B_O": r_B_O, "q_O_B": q_down, "r_T_O": np.zeros(3), "q_O_T": quat.IDENTITY.copy()}
+    p = poses_from_ports({**u, "r_C_I": r_C_I})
+    np.testing.assert_array_equal(p.r_C_I, r_C_I)
+    earth = model._earth(p, np.array([0.0, 0.0, -1.0]), True)
+    r_S_O = r_B_O + quat.dcm(q_down) @ model.r_S_B_true
+    c_S = (quat.dcm(q_down) @ model.R_B_S).T @ (r_B_O + [0.0, 0.0, np.linalg.norm(r_C_I)] - r_S_O)
+    np.testing.assert_allclose(earth.centre_S, c_S / np.linalg.norm(c_S), atol=1e-12)
+    assert earth.angular_radius_rad == pytest.approx(np.arcsin(R_EARTH / np.linalg.norm(c_S)), rel=1e-12)
+    own = model._earth(poses_from_ports({**u, "r_C_I": np.zeros(3)}), np.array([0.0, 0.0, -1.0]), True)
+    assert own.angular_radius_rad == pytest.approx(np.arcsin(R_EARTH / np.linalg.norm([0, 0, LEO.radius_m] - r_S_O)), rel=1e-12)
+    assert own.angular_radius_rad > earth.angular_radius_rad + 1e-4  # 9 km higher: a smaller Earth
