@@ -130,15 +130,23 @@ _SYSTEM_UNITS = {"navigation": "proxops.units.navigation.model", "camera": "prox
                  "plant": "proxops.units.plant.variables", "thrusters": "proxops.units.thrusters.slave",
                  "thrusters_ideal": "proxops.units.thrusters_ideal.slave",
                  "reaction_wheels": "proxops.units.reaction_wheels.slave",
-                 "joint_motors": "proxops.units.joint_motors.slave", "encoders": "proxops.units.encoders.slave"}
+                 "joint_motors": "proxops.units.joint_motors.slave", "encoders": "proxops.units.encoders.slave",
+                 "camera_ideal": "proxops.units.camera_ideal.slave", "guidance": "proxops.units.guidance.slave"}
 
 
 def _runs_of(path):
-    """(label, scenario) of every run a scenario file stands for: itself and, for an
-    error budget, each source's run (its replace/set, on its own scenario file)."""
+    """(label, scenario) of every run a scenario file stands for: itself, each of
+    its bench variants (their --replace lists, e.g. camera_ideal in both camera
+    slots) and, for an error budget, each source's run (its replace/set, on its
+    own scenario file)."""
     from proxops.master import campaign
     sc = scenario_mod.load(path)
     yield path.stem, sc
+    for variant, replaces in sc.extra.get("analysis", {}).get("bench", {}).get("variants", {}).items():
+        if replaces:
+            run = scenario_mod.load(path)
+            scenario_mod.apply_overrides(run, replaces=replaces)
+            yield f"{path.stem}: bench {variant}", run
     if sc.extra.get("analysis", {}).get("error_budget"):
         for spec in campaign.error_budget_runs(sc, path.parent / "unused"):
             if spec.label == "benchmark":
@@ -167,6 +175,8 @@ def test_every_run_gives_its_units_their_spacecraft_data(path):
                             if p not in spec.parameters]
     assert not missing, missing
     assert checked or path.stem == "demo"
+    if path.stem in ("sc2_leo", "sc1_geo"):   # the camera_ideal variant was checked too
+        assert "camera_ideal" in checked
 
 
 @pytest.mark.parametrize("name", [f for f in FILES if "ideal" not in f])

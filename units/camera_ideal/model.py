@@ -38,12 +38,13 @@ class IdealCameraConfig:
     q_B_S: np.ndarray = field(default_factory=lambda: Q_Z_TO_X.copy())
     r_F_T: np.ndarray = field(default_factory=lambda: _v([0.0, 0.0, 0.0]))
     q_T_F: np.ndarray = field(default_factory=lambda: quat.IDENTITY.copy())
-    # SC2 ArUco body camera while tracking ("sc2_aruco track" of
-    # `proxops bench camera --frames 30 --fit`); other sets: README
-    sigma_pos_1m: np.ndarray = field(default_factory=lambda: _v([1.88e-4, 9.4e-5, 2.99e-4]))
-    pos_exponent: np.ndarray = field(default_factory=lambda: _v([0.59, 1.18, 2.52]))
-    sigma_att_1m: np.ndarray = field(default_factory=lambda: _v([2.31e-3, 2.02e-3, 3.59e-4]))
-    att_exponent: np.ndarray = field(default_factory=lambda: _v([1.22, 0.80, 0.92]))
+    # error model: neutral (no noise, no range dependence); a scenario gives each
+    # camera instance its fitted set (SYSTEM_PARAMETERS of the slave; the fits
+    # of `proxops bench camera --frames 30 --fit` are the README's table)
+    sigma_pos_1m: np.ndarray = field(default_factory=lambda: _v([0.0, 0.0, 0.0]))
+    pos_exponent: np.ndarray = field(default_factory=lambda: _v([0.0, 0.0, 0.0]))
+    sigma_att_1m: np.ndarray = field(default_factory=lambda: _v([0.0, 0.0, 0.0]))
+    att_exponent: np.ndarray = field(default_factory=lambda: _v([0.0, 0.0, 0.0]))
     width_px: int = 1024
     height_px: int = 1024
     fov_x_rad: float = np.deg2rad(50.0)

@@ -11,6 +11,12 @@ from .model import IdealCameraConfig, IdealCameraModel
 
 _D = IdealCameraConfig()
 
+# what the scenario gives every instance (a camera's data, not the unit's): the
+# mounting and feature frame, and the error model fitted to that camera; the
+# start values are neutral (S at B's origin, F at T's, no noise)
+SYSTEM_PARAMETERS = ("r_S_B", "q_B_S", "r_F_T", "q_T_F", "sigma_pos_1m", "pos_exponent", "sigma_att_1m",
+                     "att_exponent")
+
 
 def _l(v) -> list[float]:
     return [float(x) for x in np.asarray(v, dtype=float).ravel()]

@@ -33,10 +33,12 @@ from .trajectory import PoseState
 
 DEG = np.pi / 180.0
 
-# Default joint ranges for the null-space term: the elbow (J4) and the wrist
-# pitch (J6) are kept on one side of their stretched (singular) position.
-Q_MIN_RAD = np.array([-170, -120, -170, 5, -170, -165, -170], dtype=float) * DEG
-Q_MAX_RAD = np.array([170, 120, 170, 165, 170, -5, 170], dtype=float) * DEG
+# Joint ranges of the null-space term: the arm's data (the scenario's
+# [system.arm] q_min_rad / q_max_rad, which also keep the elbow J4 and the wrist
+# pitch J6 on one side of their stretched, singular position). The start values
+# are neutral: every joint's whole turn, no side chosen.
+Q_MIN_RAD = np.full(7, -np.pi)
+Q_MAX_RAD = np.full(7, np.pi)
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,10 @@ from proxops.units.common.nominal import arm_from_parameters, arm_parameters, pl
 
 from .model import Guidance, GuidanceConfig
 
+# the arm's data every scenario gives the guidance ([system.arm]): its kinematics
+# and its joint ranges
+SYSTEM_PARAMETERS = ("arm_lengths_m", "r_A0_C", "q_C_A0", "q_min_rad", "q_max_rad")
+
 # every GuidanceConfig field but the arm is a parameter of the same name
 _SETTINGS = tuple(f.name for f in dataclasses.fields(GuidanceConfig) if f.name != "arm")
 
@@ -50,8 +54,10 @@ def _parameters() -> list[Param]:
               description="damping of J# at a singularity"),
         Param("qd_ref_max_rad_s", d["qd_ref_max_rad_s"], unit="rad/s",
               description="largest reference joint rate (the CLIK rates are scaled down, direction kept)"),
-        Param("q_min_rad", d["q_min_rad"], unit="rad", description="lower joint range for the null-space term"),
-        Param("q_max_rad", d["q_max_rad"], unit="rad", description="upper joint range for the null-space term"),
+        Param("q_min_rad", d["q_min_rad"], unit="rad",
+              description="lower joint range for the null-space term (the arm's, [system.arm]; start: -pi)"),
+        Param("q_max_rad", d["q_max_rad"], unit="rad",
+              description="upper joint range for the null-space term (the arm's, [system.arm]; start: pi)"),
         Param("phase_b_blend_s", d["phase_b_blend_s"], unit="s", min=0.0,
               description="post-capture joint hand-over: the switch-time joint rates decay with this time "
                           "constant before the joints are held (0 = hold at once, the paper's step)"),

@@ -5,15 +5,42 @@ import pytest
 from proxops.units.build import build_unit
 from proxops.units.camera.geometry import Poses
 from proxops.units.camera_ideal.model import IdealCameraConfig, IdealCameraModel
+from proxops.units.camera_ideal.slave import SYSTEM_PARAMETERS
 from proxops.units.common import quaternion as quat
 from proxops.units.common.tests import scenario_data
 from proxops.units.common.tests.fmu_helpers import Driven
 from proxops.units.common.tests.twin_checks import check_fmu_fits_slot
 
-# SC2's body camera and its marker frame, as the scenario mounts them
-_MOUNT = ("r_S_B", "q_B_S", "r_F_T", "q_T_F")
-SC2_BODY = {k: np.asarray(v, float) for k, v in
-            scenario_data.instance_parameters("sc2", "camera_cs", _MOUNT).items()}
+
+
+def _replacing(scenario: str, instance: str) -> dict:
+    """The parameters camera_ideal gets in ``instance`` of a scenario file with
+    ``--replace instance=camera_ideal`` (its SYSTEM_PARAMETERS only)."""
+    from proxops.master import scenario as scenario_mod
+    sc = scenario_mod.load(scenario_data.SCENARIOS / scenario)
+    scenario_mod.apply_overrides(sc, replaces=[f"{instance}=camera_ideal"])
+    given = sc.instances[instance].parameters
+    return {k: np.asarray(given[k], float) for k in SYSTEM_PARAMETERS}
+
+
+# SC2's body camera: its mounting and marker frame, and its error model, as the
+# scenario gives them to camera_ideal in that slot
+SC2_BODY = _replacing("sc2_leo.toml", "camera_cs")
+
+
+def test_every_camera_slot_gets_the_error_model_of_the_scenario():
+    """Both slots of both spacecraft get an error model from the scenario, not the
+    unit's neutral start (no noise): today the SC2 body camera's fit in all four
+    (units/camera_ideal/README.md)."""
+    neutral = IdealCameraConfig()
+    fit = {"sigma_pos_1m": [1.88e-4, 9.4e-5, 2.99e-4], "pos_exponent": [0.59, 1.18, 2.52],
+           "sigma_att_1m": [2.31e-3, 2.02e-3, 3.59e-4], "att_exponent": [1.22, 0.80, 0.92]}  # the README row
+    for scenario in ("sc2_leo.toml", "sc1_geo.toml"):
+        for instance in ("camera_cs", "camera_as"):
+            given = _replacing(scenario, instance)
+            for name, row in fit.items():
+                assert np.array_equal(given[name], row), (scenario, instance, name)
+                assert np.any(given[name] != getattr(neutral, name)), (scenario, instance, name)
 
 
 def _config(**changes) -> IdealCameraConfig:
@@ -21,7 +48,7 @@ def _config(**changes) -> IdealCameraConfig:
 
 
 def _mount(driven):
-    for name, value in SC2_BODY.items():
+    for name, value in SC2_BODY.items():   # mounting and error model
         driven.set(name, value.tolist())
 
 

@@ -2,13 +2,15 @@ import numpy as np
 import pytest
 
 from proxops.units.common import quaternion as quat
-from proxops.units.common.tests.scenario_data import loop_case
-from proxops.units.guidance.model import Q_MAX_RAD, Q_MIN_RAD
+from proxops.units.common.tests.scenario_data import loop_case, system
 from proxops.units.guidance.planner import Clik, JointLimits, pose_error_E
 from proxops.units.common.nominal import NominalModel
 from proxops.units.guidance.trajectory import PoseState
 
 SC2 = loop_case("sc2")   # scenarios/sc2_leo.toml
+# the arm's joint ranges, as the scenario gives them ([system.arm])
+Q_MIN_RAD = np.array(system("sc2")["arm"]["q_min_rad"], dtype=float)
+Q_MAX_RAD = np.array(system("sc2")["arm"]["q_max_rad"], dtype=float)
 
 Z = np.zeros(3)
 BASE = (SC2.r_C_O0, SC2.q_O_C0, Z, Z)

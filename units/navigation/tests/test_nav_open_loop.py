@@ -9,7 +9,8 @@ import pytest
 
 from proxops.master.runner import run_scenario
 from proxops.units.common import quaternion as quat
-from proxops.units.common.tests.scenario_data import SC2, instance_parameters
+from proxops.units.camera_ideal.slave import SYSTEM_PARAMETERS as CAM_SYSTEM
+from proxops.units.common.tests.scenario_data import SC2, instance_parameters, system
 from proxops.units.encoders.slave import SYSTEM_PARAMETERS as ENC_SYSTEM
 from proxops.units.navigation.model import SYSTEM_PARAMETERS as NAV_SYSTEM
 from proxops.units.navigation.tests.scenario_params import nav_parameters
@@ -35,6 +36,9 @@ def _table(params: dict) -> str:
 PLANT = _table(instance_parameters(SC2, "plant", PLANT_SYSTEM))
 NAV = _table(instance_parameters(SC2, "nav", NAV_SYSTEM))
 ENC = _table(instance_parameters(SC2, "encoders", ENC_SYSTEM))
+# the cameras' error model: what SC2 gives camera_ideal in either slot
+ERRORS = ", ".join(f"{k} = {_list(v)}" for k, v in system(SC2)["camera_ideal"].items())
+assert set(system(SC2)["camera_ideal"]) == set(CAM_SYSTEM[4:])
 
 
 SCENARIO = f"""
@@ -89,12 +93,12 @@ parameters = {ENC}
 [instance.cs]
 unit = "camera_ideal"
 step = 0.5
-parameters = {{ r_S_B = {_list(P.cs_r_S_B)}, q_B_S = {_list(P.cs_q_B_S)}, r_F_T = {_list(P.cs_r_F_T)}, q_T_F = {_list(P.cs_q_T_F)} }}
+parameters = {{ r_S_B = {_list(P.cs_r_S_B)}, q_B_S = {_list(P.cs_q_B_S)}, r_F_T = {_list(P.cs_r_F_T)}, q_T_F = {_list(P.cs_q_T_F)}, {ERRORS} }}
 
 [instance.as]
 unit = "camera_ideal"
 step = 0.5
-parameters = {{ r_S_B = {_list(P.as_r_S_B)}, q_B_S = {_list(P.as_q_B_S)}, r_F_T = {_list(P.as_r_F_T)}, q_T_F = {_list(P.as_q_T_F)} }}
+parameters = {{ r_S_B = {_list(P.as_r_S_B)}, q_B_S = {_list(P.as_q_B_S)}, r_F_T = {_list(P.as_r_F_T)}, q_T_F = {_list(P.as_q_T_F)}, {ERRORS} }}
 
 [instance.nav]
 unit = "navigation"
