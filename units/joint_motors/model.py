@@ -50,9 +50,9 @@ class MotorParams:
     gear_ratio: float                       # motor turns per joint turn
     bus_voltage_V: float
     torque_max_Nm: float                    # joint side
+    kp_V_A: float                           # PI gains on the current error, tuned on the winding
+    ki_V_As: float                          # (README.md; the scenario's [system.drives])
     loop_rate_Hz: float = 1000.0
-    kp_V_A: float = 0.18                    # PID gains on the current error: ~12 % overshoot,
-    ki_V_As: float = 676.0                  # ~3 ms rise time, settled in ~6 ms (README.md)
     kd_V_s_A: float = 0.0
     compute_delay_ticks: int = 1
     # Without it the PID alone must reject the back-EMF, which changes each time the

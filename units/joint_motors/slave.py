@@ -4,15 +4,17 @@ from proxops.units.common.fmu_slave import Param, Port, UnitSlave
 from proxops.units.joint_motors.model import JointMotorDrives, MotorParams
 
 SYSTEM_PARAMETERS = ("resistance_ohm", "inductance_H", "torque_constant_Nm_A", "back_emf_V_s_rad", "gear_ratio",
-                     "bus_voltage_V", "torque_max_Nm")
+                     "bus_voltage_V", "torque_max_Nm", "kp_V_A", "ki_V_As")
 
 
 class JointMotorsSlave(UnitSlave):
     slot = "joint_motors"
     parameters = [
-        # the motor's hardware (SYSTEM_PARAMETERS): the scenario's [system]; the start
-        # values describe no motor (1 ohm, 1 mH, 1 N m/A, no back-EMF, direct drive,
-        # 100 V, 100 N m), so that the FMU steps standalone
+        # the motor's hardware and its current-loop gains (SYSTEM_PARAMETERS): the
+        # scenario's [system]; the start values describe no motor (1 ohm, 1 mH,
+        # 1 N m/A, no back-EMF, direct drive, 100 V, 100 N m) and a loop for that
+        # winding (ki/kp = R/L cancels its pole: a first-order loop of L/kp = 10 ms),
+        # so that the FMU steps standalone
         Param("resistance_ohm", 1.0, unit="Ohm", min=1e-9, description="winding resistance"),
         Param("inductance_H", 1.0e-3, unit="H", min=1e-12, description="winding inductance"),
         Param("torque_constant_Nm_A", 1.0, unit="N.m/A", min=1e-12, description="motor torque constant kt"),
@@ -21,8 +23,8 @@ class JointMotorsSlave(UnitSlave):
         Param("bus_voltage_V", 100.0, unit="V", min=1e-9, description="drive supply voltage (PID output limit)"),
         Param("torque_max_Nm", 100.0, unit="N.m", min=1e-9, description="joint torque limit"),
         Param("loop_rate_Hz", 1000.0, unit="Hz", min=1e-3, description="rate of the digital current loop"),
-        Param("kp_V_A", 0.3, unit="V/A", min=0.0, description="proportional gain on the current error"),
-        Param("ki_V_As", 520.0, unit="V/A.s", min=0.0, description="integral gain"),
+        Param("kp_V_A", 0.1, unit="V/A", min=0.0, description="proportional gain on the current error"),
+        Param("ki_V_As", 100.0, unit="V/A.s", min=0.0, description="integral gain"),
         Param("kd_V_s_A", 0.0, unit="V.s/A", min=0.0, description="derivative gain"),
         Param("compute_delay_ticks", 1, type="Integer", min=0, max=1,
               description="loop periods between sampling the current and applying the voltage"),

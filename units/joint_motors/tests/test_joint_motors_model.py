@@ -99,3 +99,41 @@ def test_feedforward_leaves_the_torque_independent_of_the_rate_below_the_voltage
     slow = step_response(3.0, 0.05, 0.01)
     moving = step_response(3.0, 0.05, 0.01, qd=np.full(7, 2.0))
     np.testing.assert_allclose(moving, slow, rtol=1e-9, atol=1e-12)
+
+
+def _closed_loop_current(p: MotorParams, i_ref_A: float, n_ticks: int):
+    """The closed form of the sampled RL + PI loop (scipy, not the model's
+    stepping): the winding 1/(L s + R) held over one loop period T (ZOH, exact:
+    scipy cont2discrete), one period of computation delay z^-1, the PI
+    kp + ki T z/(z - 1) (the integral includes the current sample). Returns the
+    current at the ticks 1..n after a reference step at tick 0, and the
+    closed loop's poles."""
+    from scipy import signal
+    T = 1.0 / p.loop_rate_Hz
+    num_g, den_g, _ = signal.cont2discrete(([1.0], [p.inductance_H, p.resistance_ohm]), T, method="zoh")
+    G = np.poly1d(np.ravel(num_g)), np.poly1d(den_g)
+    C = np.poly1d([p.kp_V_A + p.ki_V_As * T, -p.kp_V_A]), np.poly1d([1.0, -1.0])
+    open_num, open_den = C[0] * G[0], C[1] * G[1] * np.poly1d([1.0, 0.0])   # x z^-1: the delay
+    closed = signal.dlti(open_num.coeffs, (open_den + open_num).coeffs, dt=T)
+    _, (i_A,) = signal.dstep(closed, n=n_ticks + 1)
+    return i_ref_A * i_A[1:, 0], np.roots((open_den + open_num).coeffs)
+
+
+def test_datasheet_current_loop_is_stable_and_follows_the_closed_form():
+    """The datasheet winding with its gains (the scenarios' [system.drives]): the
+    sampled loop's poles lie inside the unit circle, and the model's current
+    at each tick after a 5 N m step (joints at rest: no back-EMF, far from the
+    bus voltage) is the closed form's."""
+    p = motor()
+    i_ref = 5.0 / (p.gear_ratio * p.torque_constant_Nm_A)
+    n = 40
+    oracle, poles = _closed_loop_current(p, i_ref, n)
+    assert np.abs(poles).max() < 0.9                        # stable, with margin, at 1 kHz
+    drives = JointMotorDrives(p)
+    T = 1.0 / p.loop_rate_Hz
+    current = []
+    for k in range(n):
+        drives.step(k * T, T, np.full(7, 5.0), ZERO)
+        current.append(drives.current_A[0])
+    np.testing.assert_allclose(current, oracle, rtol=0, atol=1e-12 * i_ref)
+    assert 0.05 < oracle.max() / i_ref - 1.0 < 0.2           # the README's ~12 % overshoot
