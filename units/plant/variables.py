@@ -59,8 +59,8 @@ _NEUTRAL_INERTIA6 = (_NEUTRAL_MASS_KG * 2.0 / 12.0,) * 3 + (0.0,) * 3  # kg m2: 
 # the joint drives' hardware data (drive_model 1): every scenario sets these from
 # its [system.drives] table; their defaults are 0 (no drive), which drive_model 1
 # refuses for gear_ratio, J_motor, k_gear and v_stribeck (src/params.c)
-DRIVE_PARAMETERS = ("gear_ratio", "J_motor", "k_gear", "c_gear", "tau_coulomb", "tau_breakaway", "v_stribeck",
-                    "b_visc")
+DRIVE_PARAMETERS = ("gear_ratio", "J_motor", "k_gear", "T1_gear", "k_gear2", "T2_gear", "k_gear3", "c_gear",
+                    "tau_coulomb", "tau_breakaway", "v_stribeck", "b_visc")
 # the spacecraft data: every scenario sets these from its [system] table
 SYSTEM_PARAMETERS = ("m_C", "I_C_C", "r_Ccom_C", "bus_dim_C", "array_dim_C", "r_imu_C",
                      "l_arm", "m_link", "r_link", "r_A0_C", "q_C_A0",
@@ -107,6 +107,11 @@ def _parameters() -> list[Var]:
           "given by the scenario)"),
         P("k_gear", [0.0] * 7, "N.m/rad", "gear torsional stiffness at the output (drive_model 1: > 0, given by "
           "the scenario)"),
+        P("T1_gear", [0.0] * 7, "N.m", "gear torque up to which the spring is k_gear (K1); above it k_gear2 (K2) up "
+          "to T2_gear, k_gear3 (K3) beyond (0: linear at k_gear)"),
+        P("k_gear2", [0.0] * 7, "N.m/rad", "gear torsional stiffness from T1_gear to T2_gear (T1_gear > 0: > 0)"),
+        P("T2_gear", [0.0] * 7, "N.m", "gear torque where k_gear3 takes over (T1_gear > 0: > T1_gear)"),
+        P("k_gear3", [0.0] * 7, "N.m/rad", "gear torsional stiffness above T2_gear (T1_gear > 0: > 0)"),
         P("c_gear", [0.0] * 7, "N.m.s/rad", "gear torsional damping"),
         P("tau_coulomb", [0.0] * 7, "N.m", "Coulomb friction, joint side"),
         P("tau_breakaway", [0.0] * 7, "N.m", "breakaway (static) friction, joint side; = tau_coulomb: no Stribeck dip"),

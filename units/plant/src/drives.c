@@ -6,9 +6,14 @@
  * quantities are taken at the joint side (motor angle / N):
  *
  *   J_r theta'' = tau_q - tau_gear - tau_fric(theta')
- *   tau_gear    = k_gear (theta - q) + c_gear (theta' - q')   -> acts on the link joint
+ *   tau_gear    = spring(theta - q) + c_gear (theta' - q')   -> acts on the link joint
  *   tau_fric(w) = (tau_coulomb + (tau_breakaway - tau_coulomb) exp(-(w/v_stribeck)^2))
  *                 tanh(w / v_fric_eps) + b_visc w
+ *
+ * spring(d) is the harmonic drive's piecewise-linear torsional stiffness of
+ * the catalogues (odd in d, continuous): k_gear (K1) up to the torque
+ * T1_gear, k_gear2 (K2) from T1_gear to T2_gear, k_gear3 (K3) above;
+ * T1_gear = 0 is a linear spring at k_gear.
  *
  * tau_q is what the drive electronics deliver at the gear output (N kt i, the
  * joint_motors unit). The states [theta (7), theta' (7)] follow the reference
@@ -43,9 +48,51 @@ static double friction(const plant_t *p, int j, double w) {
     return level * tanh(w / R[R_v_fric_eps]) + R[R_b_visc + j] * w;
 }
 
+/* the spring's deflections at T1 and T2 (joint side, rad) */
+static void knee_deflections(const plant_t *p, int j, double *d1, double *d2) {
+    const double *R = p->R;
+    *d1 = R[R_T1_gear + j] / R[R_k_gear + j];
+    *d2 = *d1 + (R[R_T2_gear + j] - R[R_T1_gear + j]) / R[R_k_gear2 + j];
+}
+
+/* the gear spring's torque at deflection d (rotor minus link), and its stored
+ * energy (the integral of the torque over the deflection) */
+double plant_gear_spring(const plant_t *p, int j, double d, double *energy) {
+    const double *R = p->R, K1 = R[R_k_gear + j], a = fabs(d);
+    double d1, d2, torque, E;
+    if (R[R_T1_gear + j] <= 0.0 || a <= (knee_deflections(p, j, &d1, &d2), d1)) {
+        torque = K1 * a;
+        E = 0.5 * K1 * a * a;
+    } else if (a <= d2) {
+        const double x = a - d1;
+        torque = R[R_T1_gear + j] + R[R_k_gear2 + j] * x;
+        E = 0.5 * R[R_T1_gear + j] * d1 + R[R_T1_gear + j] * x + 0.5 * R[R_k_gear2 + j] * x * x;
+    } else {
+        const double x = a - d2;
+        torque = R[R_T2_gear + j] + R[R_k_gear3 + j] * x;
+        E = 0.5 * R[R_T1_gear + j] * d1 + 0.5 * (R[R_T1_gear + j] + R[R_T2_gear + j]) * (d2 - d1)
+            + R[R_T2_gear + j] * x + 0.5 * R[R_k_gear3 + j] * x * x;
+    }
+    if (energy) *energy = E;
+    return d < 0.0 ? -torque : torque;
+}
+
+/* the stiffest segment of joint j's spring (the gear mode's highest
+ * frequency): its stiffness, and the parameter that gives it */
+static double k_gear_max(const plant_t *p, int j, const char **name) {
+    const double *R = p->R;
+    double k = R[R_k_gear + j];
+    *name = "k_gear";
+    if (R[R_T1_gear + j] > 0.0) {
+        if (R[R_k_gear2 + j] > k) { k = R[R_k_gear2 + j]; *name = "k_gear2"; }
+        if (R[R_k_gear3 + j] > k) { k = R[R_k_gear3 + j]; *name = "k_gear3"; }
+    }
+    return k;
+}
+
 /* gear torque between rotor and link j (joint side) */
 static double gear_torque(const plant_t *p, int j, double q, double qd, double th, double thd) {
-    return p->R[R_k_gear + j] * (th - q) + p->R[R_c_gear + j] * (thd - qd);
+    return plant_gear_spring(p, j, th - q, NULL) + p->R[R_c_gear + j] * (thd - qd);
 }
 
 /* joint forces on the links (tau_link, indexed by joint) and the drive-state
@@ -137,14 +184,16 @@ double plant_drive_outputs(plant_t *p, const double *q_link, const double *qd_li
         R[R_q_motor + j] = th[j];
         R[R_qd_motor + j] = thd[j];
         R[R_tau_gear + j] = gear_torque(p, j, q_link[j], qd_link[j], th[j], thd[j]);
-        const double d = th[j] - q_link[j];
-        E += 0.5 * reflected_inertia(p, j) * thd[j] * thd[j] + 0.5 * R[R_k_gear + j] * d * d;
+        double E_spring;
+        plant_gear_spring(p, j, th[j] - q_link[j], &E_spring);
+        E += 0.5 * reflected_inertia(p, j) * thd[j] * thd[j] + E_spring;
     }
     return E;
 }
 
 /* The gear modes are the stiffest part of the plant. Each joint's two-mass
- * frequency w_j = sqrt(k_j (1/J_r + (H^-1)_jj)), H the tree's joint-space
+ * frequency w_j = sqrt(k_j (1/J_r + (H^-1)_jj)), k_j its spring's stiffest
+ * segment (K1, or K2/K3 above the knees), H the tree's joint-space
  * inertia now, is the frequency its gear rings at when the others are locked
  * (for the light wrist it is the system's highest mode, tests/test_drives.py).
  * An explicit sub-step is stable on the imaginary axis up to w h = sqrt(3)
@@ -163,18 +212,19 @@ int plant_drive_check(plant_t *p, double *w_max) {
         return -1;
     }
     int worst = 0;
+    const char *name, *worst_name = "k_gear";
     for (int j = 0; j < 7; j++) {
         double e[MB_MAXV] = {0};
         const int iv = m->b[p->k.link[j]].iv;
         e[iv] = 1.0;
         chol_solve(H, m->nv, e);
-        const double w = sqrt(p->R[R_k_gear + j] * (1.0 / reflected_inertia(p, j) + e[iv]));
-        if (w > *w_max) { *w_max = w; worst = j; }
+        const double w = sqrt(k_gear_max(p, j, &name) * (1.0 / reflected_inertia(p, j) + e[iv]));
+        if (w > *w_max) { *w_max = w; worst = j; worst_name = name; }
     }
     const double h_sub = p->R[R_h_int], limit = p->I[I_integrator] == 1 ? sqrt(3.0) : 2.0 * sqrt(2.0);
     if (*w_max * h_sub > limit) {
-        plant_error(p, "parameter k_gear[%d] = %g N.m/rad: the gear mode of joint %d at %.0f Hz needs h_int <= %.3g s "
-                    "(now %g s)", worst + 1, p->R[R_k_gear + worst], worst + 1, *w_max / (2.0 * M_PI),
+        plant_error(p, "parameter %s[%d] = %g N.m/rad: the gear mode of joint %d at %.0f Hz needs h_int <= %.3g s "
+                    "(now %g s)", worst_name, worst + 1, k_gear_max(p, worst, &name), worst + 1, *w_max / (2.0 * M_PI),
                     limit / *w_max, h_sub);
         return -1;
     }

@@ -106,8 +106,28 @@ static const param_rule DRIVES[] = {   /* drive_model 1 */
     DRIVE_DATA(gear_ratio), DRIVE_DATA(J_motor), DRIVE_DATA(k_gear), DRIVE_DATA(v_stribeck),
     ALL(POSITIVE, gear_ratio, 7), ALL(POSITIVE, J_motor, 7), ALL(POSITIVE, k_gear, 7), ALL(NON_NEGATIVE, c_gear, 7),
     ALL(NON_NEGATIVE, tau_coulomb, 7), ALL(NON_NEGATIVE, tau_breakaway, 7), ALL(POSITIVE, v_stribeck, 7),
-    ALL(NON_NEGATIVE, b_visc, 7), ALL(POSITIVE, v_fric_eps, 1),
+    ALL(NON_NEGATIVE, b_visc, 7), ALL(POSITIVE, v_fric_eps, 1), ALL(NON_NEGATIVE, T1_gear, 7),
 };
+
+/* a stiffening gear spring (T1_gear > 0: drives.c): its other segments */
+static int gear_knees(plant_t *p) {
+    const double *R = p->R;
+    for (int j = 0; j < 7; j++) {
+        if (R[R_T1_gear + j] == 0.0) continue;
+        if (!(R[R_k_gear2 + j] > 0.0) || !(R[R_k_gear3 + j] > 0.0)) {
+            plant_error(p, "parameter %s[%d] must be > 0 (got %g) with T1_gear[%d] = %g N.m",
+                        R[R_k_gear2 + j] > 0.0 ? "k_gear3" : "k_gear2", j + 1,
+                        R[R_k_gear2 + j] > 0.0 ? R[R_k_gear3 + j] : R[R_k_gear2 + j], j + 1, R[R_T1_gear + j]);
+            return -1;
+        }
+        if (!(R[R_T2_gear + j] > R[R_T1_gear + j])) {
+            plant_error(p, "parameter T2_gear[%d] = %g N.m must exceed T1_gear[%d] = %g N.m", j + 1,
+                        R[R_T2_gear + j], j + 1, R[R_T1_gear + j]);
+            return -1;
+        }
+    }
+    return 0;
+}
 static const param_rule TARGET_MASSES[] = {ALL(POSITIVE, m_T, 1), ALL(NON_NEGATIVE, m_panel, 1)};
 static const param_rule TARGET_ENVIRONMENT[] = {
     ALL(INERTIA, I_Tbus_T, 6), ALL(POSITIVE, bus_dim_T, 3), ALL(NON_NEGATIVE, panel_dim, 3),
@@ -125,7 +145,10 @@ int plant_validate(plant_t *p) {
     CHECK(all_finite(p));
     CHECK_ALL(CHASER);
     CHECK(zero_or_one(p, I_drive_model, "drive_model", "ideal joints", "harmonic drives"));
-    if (p->I[I_drive_model] == 1) CHECK_ALL(DRIVES);
+    if (p->I[I_drive_model] == 1) {
+        CHECK_ALL(DRIVES);
+        CHECK(gear_knees(p));
+    }
     if (p->I[I_n_tanks] < 0 || p->I[I_n_tanks] > 2) {
         plant_error(p, "parameter n_tanks must be 0, 1 or 2 (got %d)", p->I[I_n_tanks]);
         return -1;

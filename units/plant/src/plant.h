@@ -83,6 +83,9 @@ void plant_drive_gyro(const plant_t *p, const mb_kin *kin, const double *xd, con
                       double (*f)[6]);
 void plant_drive_momentum(const plant_t *p, const mb_kin *kin, double *L_N);
 double plant_drive_outputs(plant_t *p, const double *q_link, const double *qd_link);
+/* joint j's gear spring torque at deflection d (rotor minus link, joint side);
+ * energy (may be NULL): the energy it stores there */
+double plant_gear_spring(const plant_t *p, int j, double d, double *energy);
 /* refuse gears too stiff for the sub-step h_int (w_max: the highest gear mode, rad/s) */
 int plant_drive_check(plant_t *p, double *w_max);
 int plant_try_capture(plant_t *p);                               /* capture.c */

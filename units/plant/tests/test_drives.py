@@ -244,3 +244,108 @@ def test_rotor_gyro_total_momentum_with_the_rotors_is_conserved(lib):
         spin = max(spin, J_MOTOR * N * np.abs(plant.get("qd_motor")).max())
     assert spin > 5e-4
     assert drift < 1e-6 * spin
+
+
+# --- the gear's stiffening above T1 (piecewise-linear spring) -------------------
+
+def _drive_data() -> dict:
+    """The scenario's gear spring: K1 = k_gear to T1, K2 to T2, K3 above (wrist)."""
+    p = plant_parameters()
+    return {name: float(p[name][6]) for name in ("k_gear", "T1_gear", "k_gear2", "T2_gear", "k_gear3")}
+
+
+def _deflection_of(torque: float, d: dict) -> float:
+    """The catalogue's torsion angle under a torque (Harmonic Drive's formula):
+    T/K1 below T1, T1/K1 + (T - T1)/K2 to T2, + (T - T2)/K3 above."""
+    K1, T1, K2, T2, K3 = (d[k] for k in ("k_gear", "T1_gear", "k_gear2", "T2_gear", "k_gear3"))
+    a = abs(torque)
+    if a <= T1:
+        phi = a / K1
+    elif a <= T2:
+        phi = T1 / K1 + (a - T1) / K2
+    else:
+        phi = T1 / K1 + (T2 - T1) / K2 + (a - T2) / K3
+    return float(np.copysign(phi, torque))
+
+
+def _wrist_loaded(lib, gear_torque_Nm: float, c_gear: float, ramp_s: float, hold_s: float, dt: float = 2e-5):
+    """The wrist roll's rotor driven so that its gear carries gear_torque_Nm
+    once the joint accelerates with its rotor: in the rigid-gear limit a rotor
+    torque tau reaches the light link as tau / (1 + J_r (H^-1)_77). The torque
+    is ramped (no ring to speak of) and held; returns the plant, the rotor
+    torque and 1/J = 1/J_r + (H^-1)_77 of the two-mass wrist."""
+    plant = scenario_plant(lib, **FREE, **NO_FRICTION, drive_model=1, c_gear=[c_gear] * 7, h_int=dt)
+    plant.initialize()
+    h77 = float(np.linalg.inv(_pinocchio_H(plant))[12, 12])
+    tau_rotor = gear_torque_Nm * (1.0 + J_R * h77)
+    n_ramp = int(round(ramp_s / dt))
+    for i in range(n_ramp + int(round(hold_s / dt))):
+        plant.set("tau_q", [0.0] * 6 + [tau_rotor * min(1.0, (i + 1) / n_ramp)])
+        plant.step(dt)
+    return plant, tau_rotor, 1.0 / J_R + h77
+
+
+@pytest.mark.parametrize("gear_torque", [-1.0, 4.5, -6.5, 8.0])
+def test_static_gear_deflection_follows_the_catalogue_curve(lib, gear_torque):
+    """Loaded steadily (the ring damped out, rotor and link at one rate, so the
+    damper carries nothing), the wrist gear's wind-up theta - q is the
+    catalogue's torsion angle of the torque it carries: T/K1 below T1,
+    T1/K1 + (T - T1)/K2 above it, odd in T, K3 beyond T2."""
+    d = _drive_data()
+    plant, _, _ = _wrist_loaded(lib, gear_torque, c_gear=3.2, ramp_s=0.03, hold_s=0.03)
+    tau_gear = plant.get("tau_gear")[6]
+    assert tau_gear == pytest.approx(gear_torque, rel=1e-2)      # the rigid-limit share reached the gear
+    wind_up = plant.get("q_motor")[6] - plant.get("q")[6]
+    # the damper's residual c (theta' - q') while the pose drifts: ~4e-5 of the torque
+    assert wind_up == pytest.approx(_deflection_of(tau_gear, d), rel=2e-4)
+    if abs(gear_torque) > d["T1_gear"]:                        # and not the linear K1 spring's
+        assert abs(wind_up) < 0.97 * abs(tau_gear) / d["k_gear"]
+
+
+def test_small_signal_resonance_above_t1_is_sqrt_k2_over_j(lib):
+    """Held at 4.5 N m (between T1 and T2) the undamped wrist gear rings, after
+    a small extra rotor torque, at the two-mass sqrt(K2/J) of the K2 segment,
+    1/J = 1/J_r + (H^-1)_77 (below T1 it rang at sqrt(K1/J): the test above)."""
+    d = _drive_data()
+    dt = 2e-5
+    plant, tau_rotor, inv_J = _wrist_loaded(lib, 4.5, c_gear=0.0, ramp_s=0.03, hold_s=0.0, dt=dt)
+    plant.set("tau_q", [0.0] * 6 + [tau_rotor * 1.1])
+    t, gear = np.arange(1, 1201) * dt, np.empty(1200)
+    for i in range(1200):
+        plant.step(dt)
+        gear[i] = plant.get("tau_gear")[6]
+    assert d["T1_gear"] < gear.min() and gear.max() < d["T2_gear"]   # on the K2 segment throughout
+    f_K2 = np.sqrt(d["k_gear2"] * inv_J) / (2.0 * np.pi)
+    assert zero_crossing_frequency(t, gear) == pytest.approx(f_K2, rel=2e-3)
+    assert f_K2 > 1.1 * np.sqrt(d["k_gear"] * inv_J) / (2.0 * np.pi)   # distinguishable from K1's
+
+
+def test_undamped_gear_energy_is_conserved_across_the_knees(lib):
+    """With no damping and no friction the drives' stored energy is the spring's
+    integral: a wrist gear swinging through T1 and T2 (a rotor torque step, then
+    released) keeps E_tot constant."""
+    d = _drive_data()
+    dt = 2e-5
+    plant = scenario_plant(lib, **FREE, **NO_FRICTION, drive_model=1, c_gear=[0.0] * 7, h_int=dt)
+    plant.initialize()
+    h77 = float(np.linalg.inv(_pinocchio_H(plant))[12, 12])
+    plant.set("tau_q", [0.0] * 6 + [5.0 * (1.0 + J_R * h77)])   # rings between 0 and ~10 N m
+    peak = 0.0
+    for _ in range(100):
+        plant.step(dt)
+        peak = max(peak, abs(plant.get("tau_gear")[6]))
+    plant.set("tau_q", [0.0] * 7)
+    energy, peak_free = [], 0.0
+    for _ in range(500):
+        plant.step(dt)
+        energy.append(plant.get("E_tot"))
+        peak_free = max(peak_free, abs(plant.get("tau_gear")[6]))
+    assert peak > d["T2_gear"] and peak_free > d["T1_gear"]
+    assert np.ptp(energy) < 1e-6 * np.max(np.abs(energy))
+
+
+def test_stiffening_spring_parameters_are_one_line(lib):
+    with pytest.raises(RuntimeError, match=r"^parameter k_gear2\[3\] must be > 0 \(got 0\) with T1_gear\[3\] = 2 N.m$"):
+        scenario_plant(lib, drive_model=1, k_gear2=[6100.0] * 2 + [0.0] + [6100.0] * 4).initialize()
+    with pytest.raises(RuntimeError, match=r"^parameter T2_gear\[1\] = 2 N.m must exceed T1_gear\[1\] = 2 N.m$"):
+        scenario_plant(lib, drive_model=1, T2_gear=[2.0] + [6.9] * 6).initialize()
