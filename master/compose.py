@@ -33,7 +33,9 @@ How (the rules are also in docs/scenario-format.md):
   references. A string value that is exactly ``"${dotted.path}"`` is replaced by
   the value at that path of the composed scenario (any section, ``[system]``
   included), keeping its type -- a number, a boolean, an array, a table;
-  ``"${dotted.path[i]}"`` is element i (from 0) of the array there.
+  ``"${dotted.path[i]}"`` is element i (from 0) of the array there. A path
+  may pass through a value that is itself a reference to a table
+  (``a.b = "${c}"`` makes ``${a.b.x}`` the value at ``c.x``).
   References are expanded after all merging, so a file that extends another and
   changes one ``[system]`` value changes every instance parameter referring to
   it. A ``${`` anywhere else in a string is refused (references are whole
@@ -280,6 +282,9 @@ def _expand(data: dict, origin: dict, top: Path) -> dict:
         walked = []
         for part in ref.split("."):
             walked.append(part)
+            m = _REF.match(node) if isinstance(node, str) else None
+            if m:  # the path goes through a reference to a table: follow it
+                node = lookup(m.group(1), tuple(walked[:-1]), active, m.group(2))
             if not isinstance(node, dict) or part not in node:
                 raise ScenarioError(f"key '{_dotted(where)}': unknown reference ${{{ref}}} "
                                     f"(nothing at '{'.'.join(walked)}')",

@@ -102,6 +102,28 @@ def test_reference_keeps_type_of_arrays_tables_and_booleans(tmp_path):
     assert type(p["n"]) is int and type(p["flag"]) is bool
 
 
+def test_path_through_a_reference_to_a_table(tmp_path):
+    f = write(tmp_path / "s.toml", """
+        [system.layouts.a]
+        kind = "one"
+        rows = [1.0, 2.0]
+        [system.cameras.x]
+        layout = "${system.layouts.a}"
+        [system.cameras.y]
+        layout = "${system.cameras.x.layout}"
+        [scenario]
+        stop_time = 1.0
+        [instance.x]
+        fmu = "x.fmu"
+        step = 0.1
+        parameters = { kind = "${system.cameras.y.layout.kind}", r = "${system.cameras.x.layout.rows[1]}" }
+        """)
+    assert compose_file(f)["instance"]["x"]["parameters"] == {"kind": "one", "r": 2.0}
+    bad = write(tmp_path / "b.toml", f.read_text().replace("layout.kind", "layout.nothing"))
+    with pytest.raises(ScenarioError, match="nothing at 'system.cameras.y.layout.nothing'"):
+        compose_file(bad)
+
+
 def test_reference_to_one_element_of_an_array(tmp_path):
     f = write(tmp_path / "s.toml", """
         [system.arm]
