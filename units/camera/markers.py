@@ -6,18 +6,13 @@ the plant builds them, units/plant/README.md). The renderer draws these features
 vision pipeline matches detections against the *same* tables, so the camera
 never has two copies of the geometry.
 
-Marker sets (Integer parameter ``marker_set``):
-
-1 ``sc2_aruco``   SC2: one 20 cm ArUco marker (DICT_4X4_50) at the centre of each
-                  face not hosting a panel (-x, +x, -z, +z; ids 0..3) and one 5 cm
-                  marker (id 4) on the -x_T face next to the grapple fixture
-                  (on -x_T "up" = +y_T; just clear of the big marker when the
-                  fixture is at the face centre, as in both scenarios).
-2 ``sc1_retro``   SC1 body camera: ten retroreflectors on the -x_T face, nine in
-                  the face plane at irregular positions (so that the convex hull
-                  identifies them, see vision.py) and one on a post out of plane.
-3 ``sc1_circles`` SC1 arm camera: three white circles of different radii on a
-                  black square plate next to the grasping point.
+Marker layouts: no layout is compiled in. The scenario states each once
+(``[system.markers.*]``) and the camera instances take it by reference as the
+``marker_*`` parameters (MarkerLayout: kind "aruco" / "reflector" / "circle",
+and per marker its id, face, in-plane position, height and size); README.md,
+"Marker layouts", lists the paper scenarios' layouts. Identification follows
+the kind: ArUco by id, reflectors by prior pose or hull order (vision.py),
+circles by size rank.
 
 Marker size convention (OpenCV): the side of the black ArUco square; a white
 quiet zone of one cell surrounds it on the target.
@@ -28,10 +23,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-MARKER_SETS = {1: "sc2_aruco", 2: "sc1_retro", 3: "sc1_circles"}
-SC2_ARUCO, SC1_RETRO, SC1_CIRCLES = 1, 2, 3
+ARUCO, REFLECTOR, CIRCLE = 1, 2, 3
+MARKER_KINDS = {"aruco": ARUCO, "reflector": REFLECTOR, "circle": CIRCLE}
+MAX_MARKERS = 10  # rows of the marker_* parameter arrays
 
 ARUCO_DICTIONARY = "DICT_4X4_50"
+ARUCO_DICTIONARY_SIZE = 50
 ARUCO_BITS = 4  # data cells per side of DICT_4X4_*
 
 # Bus faces by outward normal axis: index into (x, y, z) and sign.
@@ -134,6 +131,8 @@ class PointFeature:
     n_T: np.ndarray
     u_T: np.ndarray
     v_T: np.ndarray
+    ab_m: tuple[float, float] = (0.0, 0.0)  # in-plane position on the face (u, v)
+    height_m: float = 0.0  # above the face
 
 
 @dataclass(frozen=True)
@@ -145,7 +144,7 @@ class MarkerSet:
 
     @property
     def name(self) -> str:
-        return MARKER_SETS[self.kind]
+        return next(k for k, v in MARKER_KINDS.items() if v == self.kind)
 
     def points_T(self) -> np.ndarray:
         return np.array([p.centre_T for p in self.points]).reshape(-1, 3)
@@ -161,68 +160,94 @@ def _aruco(geometry: TargetGeometry, marker_id: int, face_name: str, size_m: flo
                        face.corners_T(a_m, b_m, half + cell, half + cell))
 
 
-def sc2_aruco(geometry: TargetGeometry, r_G_T, big_m: float = 0.20, small_m: float = 0.05,
-              gap_m: float = 0.03) -> MarkerSet:
-    """20 cm markers at the centre of the four faces without panels; the 5 cm
-    marker on the -x_T face beside the grapple fixture's foot (gap_m from it
-    along v), pushed out along v when it would overlap the big marker's quiet
-    zone (as it does when the fixture sits at the face centre)."""
-    markers = [_aruco(geometry, i, name, big_m) for i, name in enumerate(("-x", "+x", "-z", "+z"))]
-    face = geometry.face("-x")
-    g = np.asarray(r_G_T, dtype=float) - face.centre_T
-    a_g, b_g = float(g @ face.u_T), float(g @ face.v_T)
-    quiet = 1 + 2 / (ARUCO_BITS + 2)  # side with quiet zone / marker side
-    clearance = 0.5 * (big_m + small_m) * quiet
-    b_small = b_g + 0.5 * small_m * quiet + gap_m
-    if abs(a_g) < clearance and abs(b_small) < clearance:
-        b_small = clearance + 0.01
-    markers.append(_aruco(geometry, 4, "-x", small_m, a_g, b_small))
-    return MarkerSet(SC2_ARUCO, aruco=tuple(markers))
+def _face_of_normal(n_T) -> str | None:
+    """The bus face whose outward normal is the axis n_T (+-x, +-y or +-z exactly), else None."""
+    for name, (axis, sign) in FACE_AXIS_SIGN.items():
+        e = np.zeros(3)
+        e[axis] = sign
+        if np.array_equal(np.asarray(n_T, dtype=float), e):
+            return name
+    return None
 
 
-# Nine in-plane positions on the face, as fractions of the half extents: an
-# irregular hexagon (hull, ccw seen from outside) and three inner points, no
-# symmetry, so the hull order pins down identities (vision.RetroPipeline).
-_RETRO_LAYOUT = np.array([
-    [-0.80, -0.70], [0.10, -0.85], [0.85, -0.45], [0.75, 0.70], [-0.05, 0.85], [-0.70, 0.50],
-    [-0.30, -0.20], [0.35, 0.05], [0.05, 0.45],
-])
-_RETRO_POST_AB = (0.30, -0.40)  # in-plane position of the offset reflector (fractions)
+@dataclass(frozen=True)
+class MarkerLayout:
+    """The fiducials as the scenario states them (the camera's marker_* parameters).
 
+    ``kind`` is "aruco", "reflector" or "circle"; the first ``count`` rows of
+    the per-marker arrays are the markers (the rest are ignored): ``ids``
+    (ArUco ids; reflectors and circles are numbered by row), ``n_T`` the
+    outward normal of the bus face each sits on (an axis of T), ``ab_m`` its
+    centre in that face's in-plane axes (u, v) from the face centre,
+    ``height_m`` above the face, ``size_m`` the ArUco black square's side or
+    the reflector's / circle's radius. ``plate_m`` = (a, b, half side) of a
+    black plate on the first marker's face (half side 0: none)."""
 
-def sc1_retro(geometry: TargetGeometry, span_m: float = 0.8, post_m: float = 0.25,
-              radius_m: float = 0.02) -> MarkerSet:
-    """Ten retroreflectors on the -x_T face: nine coplanar within +-span/2 and
-    one on a post of height post_m (out of plane), paper §4."""
-    face = geometry.face("-x")
-    half = 0.5 * span_m
-    pts = [PointFeature(i, "-x", face.point_T(a * half, b * half), radius_m, face.n_T, face.u_T, face.v_T)
-           for i, (a, b) in enumerate(_RETRO_LAYOUT)]
-    pts.append(PointFeature(9, "-x", face.point_T(_RETRO_POST_AB[0] * half, _RETRO_POST_AB[1] * half, post_m),
-                            radius_m, face.n_T, face.u_T, face.v_T))
-    return MarkerSet(SC1_RETRO, points=tuple(pts))
+    kind: str
+    count: int
+    ids: np.ndarray
+    n_T: np.ndarray  # (MAX_MARKERS, 3)
+    ab_m: np.ndarray  # (MAX_MARKERS, 2)
+    height_m: np.ndarray
+    size_m: np.ndarray
+    plate_m: np.ndarray  # (3,)
 
+    def __post_init__(self):
+        def bad(name, why):
+            raise ValueError(f"{name}: {why}")
+        if self.kind not in MARKER_KINDS:
+            bad("marker_kind", f"must be one of {sorted(MARKER_KINDS)}, got {self.kind!r}")
+        count = int(self.count)
+        if not 1 <= count <= MAX_MARKERS:
+            bad("marker_count", f"must be 1..{MAX_MARKERS}, got {self.count!r}")
+        shapes = {"marker_id": (self.ids, (MAX_MARKERS,)), "marker_n_T": (self.n_T, (MAX_MARKERS, 3)),
+                  "marker_ab_m": (self.ab_m, (MAX_MARKERS, 2)), "marker_height_m": (self.height_m, (MAX_MARKERS,)),
+                  "marker_size_m": (self.size_m, (MAX_MARKERS,)), "marker_plate_m": (self.plate_m, (3,))}
+        for name, (value, shape) in shapes.items():
+            v = np.asarray(value, dtype=float)
+            if v.size != int(np.prod(shape)) or not np.all(np.isfinite(v)):
+                bad(name, f"must be {int(np.prod(shape))} finite numbers, got {v.size}")
+            object.__setattr__(self, {"marker_id": "ids", "marker_n_T": "n_T", "marker_ab_m": "ab_m",
+                                      "marker_height_m": "height_m", "marker_size_m": "size_m",
+                                      "marker_plate_m": "plate_m"}[name], v.reshape(shape))
+        object.__setattr__(self, "count", count)
+        for i in range(count):
+            if _face_of_normal(self.n_T[i]) is None:
+                bad("marker_n_T", f"marker row {i + 1}: the normal must be an axis of T (+-x, +-y, +-z), "
+                    f"got {self.n_T[i].tolist()}")
+            if not self.size_m[i] > 0.0:
+                bad("marker_size_m", f"marker row {i + 1}: must be > 0, got {self.size_m[i]!r}")
+        ids = self.ids[:count]
+        if self.kind == "aruco" and (np.any(ids != np.round(ids)) or np.any(ids < 0)
+                                     or np.any(ids >= ARUCO_DICTIONARY_SIZE) or len(set(ids)) != count):
+            bad("marker_id", f"ArUco ids must be distinct integers 0..{ARUCO_DICTIONARY_SIZE - 1}, "
+                f"got {ids.tolist()}")
+        if self.kind == "reflector":
+            # the pipeline identifies the in-plane reflectors by their hull order in
+            # the face plane (vision.RetroPipeline): one face, in-plane rows first
+            heights = self.height_m[:count]
+            if len({_face_of_normal(n) for n in self.n_T[:count]}) != 1:
+                bad("marker_n_T", "reflectors must all sit on one face")
+            n_plane = int(np.argmax(heights != 0.0)) if np.any(heights != 0.0) else count
+            if n_plane < 4 or np.any(heights[n_plane:] == 0.0):
+                bad("marker_height_m", f"reflectors: at least 4 in the face plane (height 0) first, then the "
+                    f"raised ones, got {heights.tolist()}")
+        if self.plate_m[2] < 0.0:
+            bad("marker_plate_m", f"the half side must be >= 0, got {self.plate_m[2]!r}")
 
-def sc1_circles(geometry: TargetGeometry, r_G_T, radii_m=(0.010, 0.015, 0.020),
-                spacing_m: float = 0.06) -> MarkerSet:
-    """Three white circles of distinct radii (identity by size) on a black
-    plate on the -x_T face, centred 0.12 m from the grasping point's foot."""
-    face = geometry.face("-x")
-    g = np.asarray(r_G_T, dtype=float) - face.centre_T
-    a0, b0 = float(g @ face.u_T), float(g @ face.v_T) + 0.12
-    offsets = ((-spacing_m, -0.5 * spacing_m), (spacing_m, -0.5 * spacing_m), (0.0, 0.6 * spacing_m))
-    pts = tuple(PointFeature(i, "-x", face.point_T(a0 + da, b0 + db), r, face.n_T, face.u_T, face.v_T)
-                for i, ((da, db), r) in enumerate(zip(offsets, radii_m)))
-    half_plate = spacing_m + max(radii_m) + 0.02
-    plate = face.corners_T(a0, b0, half_plate, half_plate)
-    return MarkerSet(SC1_CIRCLES, points=pts, plates=(("-x", plate),))
-
-
-def make_marker_set(kind: int, geometry: TargetGeometry, r_G_T) -> MarkerSet:
-    if kind == SC2_ARUCO:
-        return sc2_aruco(geometry, r_G_T)
-    if kind == SC1_RETRO:
-        return sc1_retro(geometry)
-    if kind == SC1_CIRCLES:
-        return sc1_circles(geometry, r_G_T)
-    raise ValueError(f"marker_set must be one of {MARKER_SETS} (Integer), got {kind!r}")
+    def marker_set(self, geometry: TargetGeometry) -> "MarkerSet":
+        faces = [_face_of_normal(self.n_T[i]) for i in range(self.count)]
+        rows = [(faces[i], float(self.ab_m[i, 0]), float(self.ab_m[i, 1]), float(self.height_m[i]),
+                 float(self.size_m[i])) for i in range(self.count)]
+        if self.kind == "aruco":
+            return MarkerSet(ARUCO, aruco=tuple(_aruco(geometry, int(self.ids[i]), f, s, a, b)
+                                                 for i, (f, a, b, _, s) in enumerate(rows)))
+        pts = []
+        for i, (f, a, b, h, r) in enumerate(rows):
+            face = geometry.face(f)
+            pts.append(PointFeature(i, f, face.point_T(a, b, h), r, face.n_T, face.u_T, face.v_T, (a, b), h))
+        plates = ()
+        if self.plate_m[2] > 0.0:
+            a, b, half = (float(x) for x in self.plate_m)
+            plates = ((faces[0], geometry.face(faces[0]).corners_T(a, b, half, half)),)
+        return MarkerSet(MARKER_KINDS[self.kind], points=tuple(pts), plates=plates)

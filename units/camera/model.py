@@ -35,14 +35,14 @@ from .worker import Worker
 @dataclass(frozen=True)
 class CameraConfig:
     """Every setting of one camera instance. The mounting, feature frame, grapple,
-    marker set and target geometry have no default: they are the scenario's."""
+    marker layout and target geometry have no default: they are the scenario's."""
 
     r_S_B: np.ndarray
     q_B_S: np.ndarray
     r_F_T: np.ndarray
     q_T_F: np.ndarray
-    r_G_T: np.ndarray  # grapple: places the markers next to it
-    marker_set: int
+    r_G_T: np.ndarray  # grapple fixture position
+    markers: mk.MarkerLayout
     geometry: mk.TargetGeometry
     camera: rd.PinholeCamera = field(default_factory=rd.PinholeCamera)
     optics: rd.Optics = field(default_factory=rd.Optics)
@@ -86,8 +86,8 @@ class CameraConfig:
     pipelined: bool = True
 
     def __post_init__(self):
-        if self.marker_set not in mk.MARKER_SETS:
-            raise ValueError(f"marker_set must be one of {mk.MARKER_SETS}, got {self.marker_set!r}")
+        if not isinstance(self.markers, mk.MarkerLayout):
+            raise ValueError(f"markers must be a MarkerLayout, got {type(self.markers).__name__}")
         if self.latency_s < 0.0:
             raise ValueError(f"latency_s must be >= 0, got {self.latency_s}")
         for name in ("q_B_S", "q_T_F"):
@@ -117,7 +117,7 @@ class CameraState:
 class CameraModel:
     def __init__(self, cfg: CameraConfig):
         self.cfg = cfg
-        self.marker_set = mk.make_marker_set(cfg.marker_set, cfg.geometry, cfg.r_G_T)
+        self.marker_set = cfg.markers.marker_set(cfg.geometry)
         self.true_camera = replace(cfg.camera, focal_scale=cfg.camera.focal_scale * (1.0 + cfg.calib_focal_error),
                                    principal_offset_px=cfg.camera.principal_offset_px + cfg.calib_principal_error_px)
         self.renderer = rd.Renderer(self.true_camera, cfg.geometry, self.marker_set, cfg.optics)

@@ -200,7 +200,7 @@ class Renderer:
         self.panels = geometry.panels()
         self.textures = {m.marker_id: _aruco_textures(m.marker_id) for m in marker_set.aruco}
         self._distort_maps = self._make_distortion_maps() if camera.distorted else None
-        gain = optics.ir_filter_gain if marker_set.kind == mk.SC1_RETRO else 1.0
+        gain = optics.ir_filter_gain if marker_set.kind == mk.REFLECTOR else 1.0
         self.scene_dn = optics.full_sun_dn * gain
         self.last_smear_px = 0.0  # diagnostics: image smear of the last blurred frame
         self._rays_cache = None
@@ -296,7 +296,7 @@ class Renderer:
         for part in self._draw_order(view):
             if part == "bus":
                 self._draw_bus(img, view, cam_T)
-                if self.marker_set.kind == mk.SC1_RETRO:
+                if self.marker_set.kind == mk.REFLECTOR:
                     self._draw_retro(img, view, cam_T)
             elif part in panels:
                 self._draw_panel(img, panels[part], view, cam_T)

@@ -1,7 +1,7 @@
 """FMU slave of the camera unit (thin: the model is model.py).
 
 Parameters mirror CameraConfig. The spacecraft data among them
-(SYSTEM_PARAMETERS: mounting, feature frame, grapple, marker set, target
+(SYSTEM_PARAMETERS: mounting, feature frame, grapple, marker layout, target
 geometry, orbit, arm) come from the scenario's [system] table; their start
 values are neutral (README.md, Scenario parameters).
 Frames for the log (save_frames = true) are written to the folder in the
@@ -33,7 +33,9 @@ _C = rd.PinholeCamera()
 _O = rd.Optics()
 _Z_TO_X = [float(x) for x in Q_Z_TO_X]  # z of the child frame along x of the parent
 # the spacecraft data: every scenario sets these from its [system] table
-SYSTEM_PARAMETERS = ("r_S_B", "q_B_S", "r_F_T", "q_T_F", "r_G_T", "marker_set", "bus_size", "panel_size",
+MARKER_PARAMETERS = ("marker_kind", "marker_count", "marker_id", "marker_n_T", "marker_ab_m", "marker_height_m",
+                     "marker_size_m", "marker_plate_m")
+SYSTEM_PARAMETERS = ("r_S_B", "q_B_S", "r_F_T", "q_T_F", "r_G_T", *MARKER_PARAMETERS, "bus_size", "panel_size",
                      "beam_length", "orbit_alt", "orbit_inc", "orbit_raan", "orbit_u0",
                      "arm_lengths", "arm_r_A0_C", "arm_q_C_A0", "arm_link_radius")
 # the camera hardware a scenario may set with them
@@ -64,7 +66,9 @@ def camera_config(p, frame_dir: str = "frames", frame_tag: str = "camera") -> Ca
     names), as an instance gets them from its scenario."""
     return CameraConfig(
         r_S_B=p.r_S_B, q_B_S=p.q_B_S, r_F_T=p.r_F_T, q_T_F=p.q_T_F, r_G_T=p.r_G_T,
-        marker_set=int(p.marker_set), calib_focal_error=float(p.calib_focal_error),
+        markers=mk.MarkerLayout(str(p.marker_kind), int(p.marker_count), p.marker_id, p.marker_n_T, p.marker_ab_m,
+                                p.marker_height_m, p.marker_size_m, p.marker_plate_m),
+        calib_focal_error=float(p.calib_focal_error),
         calib_principal_error_px=p.calib_principal_error,
         camera=rd.PinholeCamera(int(p.width_px), int(p.height_px), float(p.fov_x), p.dist_coeffs),
         geometry=mk.TargetGeometry(p.bus_size, p.panel_size, float(p.beam_length)),
@@ -113,9 +117,22 @@ class CameraSlave(UnitSlave):
         Param("q_B_S", _Z_TO_X, description="camera mounting: maps S (z boresight, x right, y down) to B"),
         Param("r_F_T", [-0.5, 0.0, 0.0], unit="m", description="feature frame F (TG or G) origin on the target, in T"),
         Param("q_T_F", _Z_TO_X, description="feature frame attitude: maps F to T"),
-        Param("r_G_T", [-0.5, 0.0, 0.0], unit="m", description="grapple fixture position in T (places the markers next to it)"),
-        Param("marker_set", mk.SC2_ARUCO, type="Integer", min=1, max=3,
-              description="fiducials: 1 sc2_aruco (20 cm + 5 cm ArUco), 2 sc1_retro (10 reflectors), 3 sc1_circles"),
+        Param("r_G_T", [-0.5, 0.0, 0.0], unit="m", description="grapple fixture position in T"),
+        # the marker layout (markers.MarkerLayout, README "Marker layouts"): rows
+        # 1..marker_count of the per-marker arrays; the start values are one
+        # 20 cm ArUco marker (id 0) at the -x_T face centre
+        Param("marker_kind", "aruco", description="fiducial kind: aruco, reflector or circle"),
+        Param("marker_count", 1, type="Integer", min=1, max=mk.MAX_MARKERS, description="markers in the layout"),
+        Param("marker_id", [0.0] * mk.MAX_MARKERS, description="each marker's ArUco id (reflectors, circles: unused)"),
+        Param("marker_n_T", [-1.0, 0.0, 0.0] * mk.MAX_MARKERS,
+              description="each marker's face: its outward normal, an axis of T (3 per marker)"),
+        Param("marker_ab_m", [0.0, 0.0] * mk.MAX_MARKERS, unit="m",
+              description="each marker's centre in its face's (u, v) axes from the face centre (2 per marker)"),
+        Param("marker_height_m", [0.0] * mk.MAX_MARKERS, unit="m", description="each marker's height above its face"),
+        Param("marker_size_m", [0.2] * mk.MAX_MARKERS, unit="m",
+              description="each marker's size: ArUco black square side, reflector or circle radius"),
+        Param("marker_plate_m", [0.0, 0.0, 0.0], unit="m",
+              description="black plate on the first marker's face: centre (a, b), half side (0: none)"),
         Param("width_px", _C.width_px, type="Integer", min=16, description="image width"),
         Param("height_px", _C.height_px, type="Integer", min=16, description="image height"),
         Param("fov_x", float(_C.fov_x_rad), unit="rad", min=0.01, max=2.9, description="full horizontal field of view"),
@@ -130,9 +147,9 @@ class CameraSlave(UnitSlave):
         Param("ambient", float(_O.ambient), min=0.0, max=1.0, description="earthshine / scattered light, fraction of full sun"),
         Param("full_sun_dn", float(_O.full_sun_dn), min=0.0, description="DN of a white surface facing the sun"),
         Param("read_noise_dn", float(_O.read_noise_dn), min=0.0, description="sensor read noise sigma (DN)"),
-        Param("retro_dn", float(_O.retro_dn), min=0.0, description="retroreflector spot peak (DN) at retro_ref_range (sc1_retro)"),
+        Param("retro_dn", float(_O.retro_dn), min=0.0, description="retroreflector spot peak (DN) at retro_ref_range (reflector markers)"),
         Param("retro_ref_range", float(_O.retro_ref_range_m), unit="m", min=0.01, description="range of the retro_dn spot peak; flux ~ 1/d^4"),
-        Param("ir_filter_gain", float(_O.ir_filter_gain), min=0.0, max=1.0, description="sunlit scene through the laser's narrowband filter (sc1_retro)"),
+        Param("ir_filter_gain", float(_O.ir_filter_gain), min=0.0, max=1.0, description="sunlit scene through the laser's narrowband filter (reflector markers)"),
         Param("psf_sigma_px", float(_O.psf_sigma_px), unit="px", min=0.0, description="optics blur sigma"),
         Param("exposure", float(_O.exposure_s), unit="s", min=0.0, description="exposure time for motion blur (0 = off)"),
         Param("blur_subframes", 1, type="Integer", min=1, max=16,

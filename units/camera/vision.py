@@ -437,8 +437,10 @@ class RetroPipeline(_Pipeline):
     def __init__(self, *args, **kw):
         super().__init__(*args, **kw)
         self.points_F = self.to_F(self.marker_set.points_T())
-        self.n_coplanar = 9
-        ab = mk._RETRO_LAYOUT  # in-plane coordinates: identification works in the face plane
+        # in-plane coordinates (the layout's rows at height 0, first): identification works in the face plane
+        plane = [p for p in self.marker_set.points if p.height_m == 0.0]
+        self.n_coplanar = len(plane)
+        ab = np.array([p.ab_m for p in plane])
         hull = cv2.convexHull(ab.astype(np.float32), returnPoints=False).ravel()
         self.model_ab = ab
         self.hull_idx = hull
@@ -771,7 +773,7 @@ class CirclePipeline(_Pipeline):
         return {int(r): blobs[c] for r, c in zip(rows, cols) if cost[r, c] < gate}
 
 
-PIPELINES = {mk.SC2_ARUCO: ArucoPipeline, mk.SC1_RETRO: RetroPipeline, mk.SC1_CIRCLES: CirclePipeline}
+PIPELINES = {mk.ARUCO: ArucoPipeline, mk.REFLECTOR: RetroPipeline, mk.CIRCLE: CirclePipeline}
 
 
 def make_pipeline(camera, marker_set, R_T_F, r_F_T, **kw) -> _Pipeline:

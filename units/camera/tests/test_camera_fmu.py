@@ -23,7 +23,7 @@ def _driven(fmu, name: str, camera: str) -> Driven:
     """The FMU instantiated with the scenario's parameters of ``camera``."""
     d = Driven(fmu, instance_name=name)
     for key, value in cameras.fmu_parameters(camera).items():
-        d.set(key, value)
+        d.set(key, [value] if isinstance(value, str) else value)  # a String is one value
     return d
 
 
@@ -132,6 +132,14 @@ def test_bad_mounting_parameter_is_named(unit):
     unit.set("q_B_S", [0.0, 0.0, 0.0, 0.0])
     unit.initialise()
     assert any(s == 3 and "q_B_S" in m for s, m in unit.messages), unit.messages
+
+
+def test_bad_marker_layout_is_one_line_naming_the_parameter(unit):
+    n_T = cameras.fmu_parameters("sc2_body")["marker_n_T"]
+    unit.set("marker_n_T", [0.0, 0.0, 0.0] + list(n_T[3:]))  # row 1 on no face
+    unit.initialise()
+    errors = [m for s, m in unit.messages if s == 3]
+    assert len(errors) == 1 and "marker_n_T" in errors[0] and "row 1" in errors[0] and "\n" not in errors[0]
 
 
 def test_non_finite_position_input_is_named(unit):

@@ -1,5 +1,6 @@
 """Renderer: determinism, sensor noise, visibility and painter's order."""
 import threading
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -107,21 +108,75 @@ def test_lens_distortion_moves_features_outward():
 def test_bad_parameters_are_refused():
     with pytest.raises(ValueError, match="fov_x_rad"):
         rd.PinholeCamera(fov_x_rad=4.0)
-    with pytest.raises(ValueError, match="marker_set"):
-        cameras.sc2_body(marker_set=9)
     with pytest.raises(ValueError, match="bus_size_m"):
         mk.TargetGeometry(bus_size_m=np.array([1.0, -1.0, 1.0]), panel_size_m=np.zeros(2), beam_length_m=0.0)
 
 
+def _layout(name: str, **changes) -> mk.MarkerLayout:
+    """The scenario's layout of camera ``name`` with fields replaced."""
+    return replace(cameras.config(name).markers, **changes)
+
+
+@pytest.mark.parametrize("changes, parameter, words", [
+    ({"kind": "qr"}, "marker_kind", "aruco"),
+    ({"count": 11}, "marker_count", "1..10"),
+    ({"count": 0}, "marker_count", "1..10"),
+    ({"ab_m": np.zeros(7)}, "marker_ab_m", "20 finite numbers"),
+    ({"size_m": np.full(10, np.nan)}, "marker_size_m", "finite"),
+    ({"size_m": np.r_[0.2, 0.2, 0.0, np.full(7, 0.1)]}, "marker_size_m", "row 3"),
+    ({"n_T": np.tile([-1.0, 0.0, 0.0], 10) + np.r_[0.0, 0.0, 0.0, 0.0, 0.1, 0.0, np.zeros(24)]},
+     "marker_n_T", "row 2"),
+    ({"ids": np.r_[0, 1, 2, 3, 3, np.zeros(5)]}, "marker_id", "distinct"),
+    ({"ids": np.r_[0, 1, 2, 3, 50, np.zeros(5)]}, "marker_id", "0..49"),
+    ({"plate_m": np.array([0.0, 0.0, -0.1])}, "marker_plate_m", ">= 0"),
+])
+def test_malformed_layout_is_refused_naming_the_parameter(changes, parameter, words):
+    with pytest.raises(ValueError) as err:
+        _layout("sc2_body", **changes)
+    message = str(err.value)
+    assert message.startswith(parameter + ":") and words in message and "\n" not in message
+
+
+def test_scenario_layouts_are_the_paper_features():
+    """Each paper camera's layout, read from its scenario file, is what paper §4
+    describes, checked on the built features in T (not on the table's numbers)."""
+    sc2 = cameras.sc2_body()
+    ms = sc2.markers.marker_set(sc2.geometry)
+    assert ms.kind == mk.ARUCO and sorted(m.marker_id for m in ms.aruco) == [0, 1, 2, 3, 4]
+    half = 0.5 * sc2.geometry.bus_size_m
+    for m in ms.aruco:
+        side = np.ptp(m.corners_T, axis=0)  # the square's extent: 0 along the face normal
+        axis = int(np.argmin(side))
+        assert np.all(np.abs(m.corners_T[:, axis]) == half[axis])  # on a bus face
+        assert sorted(side)[1:] == pytest.approx([m.size_m, m.size_m], abs=1e-15)
+    assert sorted({m.face for m in ms.aruco if m.size_m == 0.2}) == ["+x", "+z", "-x", "-z"]
+    arm = cameras.sc2_arm().markers  # one layout, both cameras
+    assert all(np.array_equal(getattr(arm, f), getattr(sc2.markers, f)) for f in vars(arm))
+    sc1 = cameras.sc1_body()
+    retro = sc1.markers.marker_set(sc1.geometry)
+    pts = retro.points_T()
+    face_x = -0.5 * sc1.geometry.bus_size_m[0]
+    assert retro.kind == mk.REFLECTOR and len(pts) == 10
+    assert np.sum(pts[:, 0] == face_x) == 9 and np.sum(pts[:, 0] == face_x - 0.25) == 1  # one on a post
+    assert np.all(np.abs(pts[:, 1:]) <= 0.4)
+    sc1a = cameras.sc1_arm()
+    circles = sc1a.markers.marker_set(sc1a.geometry)
+    assert circles.kind == mk.CIRCLE and [p.radius_m for p in circles.points] == [0.010, 0.015, 0.020]
+    (face, plate), = circles.plates
+    centre = plate.mean(axis=0)
+    assert face == "-x" and centre[1:] == pytest.approx(sc1a.r_G_T[1:] + [0.12, 0.0], abs=1e-15)
+    for p in circles.points:  # inside the plate
+        assert np.all(np.abs(p.centre_T[1:] - centre[1:]) + p.radius_m < np.ptp(plate[:, 1:], axis=0) / 2)
+
+
 def test_small_marker_sits_beside_the_grapple_and_clear_of_the_big_one():
-    geometry = cameras.sc2_body().geometry  # a 1 m bus: the -x face at x_T = -0.5 m
-    for r_G_T in ([-0.6, 0.0, 0.0], [-0.6, 0.1, 0.3]):
-        ms = mk.sc2_aruco(geometry, r_G_T)
-        small = [m for m in ms.aruco if m.marker_id == 4][0]
-        big = [m for m in ms.aruco if m.marker_id == 0][0]
-        # quiet zones do not overlap (-x face: in-plane coordinates are z_T, y_T)
-        lo_s, hi_s = small.quiet_T[:, 1:].min(axis=0), small.quiet_T[:, 1:].max(axis=0)
-        lo_b, hi_b = big.quiet_T[:, 1:].min(axis=0), big.quiet_T[:, 1:].max(axis=0)
-        assert np.any(lo_s >= hi_b - 1e-12) or np.any(hi_s <= lo_b + 1e-12)
-        assert np.all(small.corners_T[:, 0] == -0.5)  # on the -x face
-        assert np.linalg.norm(small.corners_T.mean(axis=0)[1:] - np.array(r_G_T)[1:]) < 0.2
+    cfg = cameras.sc2_body()  # a 1 m bus: the -x face at x_T = -0.5 m
+    ms = cfg.markers.marker_set(cfg.geometry)
+    small = [m for m in ms.aruco if m.marker_id == 4][0]
+    big = [m for m in ms.aruco if m.marker_id == 0][0]
+    # quiet zones do not overlap (-x face: in-plane coordinates are z_T, y_T)
+    lo_s, hi_s = small.quiet_T[:, 1:].min(axis=0), small.quiet_T[:, 1:].max(axis=0)
+    lo_b, hi_b = big.quiet_T[:, 1:].min(axis=0), big.quiet_T[:, 1:].max(axis=0)
+    assert np.any(lo_s >= hi_b - 1e-12) or np.any(hi_s <= lo_b + 1e-12)
+    assert np.all(small.corners_T[:, 0] == -0.5)  # on the -x face
+    assert np.linalg.norm(small.corners_T.mean(axis=0)[1:] - cfg.r_G_T[1:]) < 0.2
