@@ -140,8 +140,8 @@ def _outline(img, rec, K, D, pose_in_cam, shapes_of, t_ns, scale):
     return drawn
 
 
-def camera_frame(rec: Recording, topic, t_ns, overlay=(), overlay_delay_s=0.0, axis_m=0.1,
-                 outline=None):
+def image_frame(rec: Recording, topic, t_ns, overlay=(), overlay_delay_s=0.0, axis_m=0.1,
+                outline=None):
     """(picture BGR uint8 or None, image time ns, text notes) nearest to t_ns.
 
     ``outline = (frame, body)``: the box entities of ``body`` drawn at ``frame``
@@ -399,8 +399,8 @@ def build(sc, out_dir: Path, signals) -> str:
         overlay = cam.get("overlay", [])
         cells = []
         for (label, t), tag in zip(times, ("start", "mid", "event")):
-            img, t_img, notes = camera_frame(rec, topic, t, overlay, float(cam.get("overlay_delay", 0.0)),
-                                             outline=tuple(cam["outline"]) if cam.get("outline") else None)
+            img, t_img, notes = image_frame(rec, topic, t, overlay, float(cam.get("overlay_delay", 0.0)),
+                                            outline=tuple(cam["outline"]) if cam.get("outline") else None)
             if img is None:
                 continue
             data = _jpeg(img)
@@ -466,4 +466,4 @@ def scatter(xs, ys, runs, path: Path, xlabel, ylabel, title="", limits=(None, No
     return save_png(fig, path, dpi=100)
 
 
-__all__ = ["build", "Recording", "render_3d", "animation_gif", "camera_frame", "scatter"]
+__all__ = ["build", "Recording", "render_3d", "animation_gif", "image_frame", "scatter"]

@@ -54,12 +54,12 @@ def test_the_report_has_camera_frames_a_snapshot_and_an_animation(short_run):
 
 
 def test_the_overlays_project_truth_and_estimates_into_the_body_camera(short_run):
-    from proxops.master.report_media import Recording, camera_frame
+    from proxops.master.report_media import Recording, image_frame
 
     rec = Recording(short_run / "run.mcap")
     t = rec.end_ns
-    img, t_img, notes = camera_frame(rec, "/camera_cs/image", t, ["F_cs_est", "G", "G_est"], 0.2,
-                                     outline=("T_cs_est", "T"))
+    img, t_img, notes = image_frame(rec, "/camera_cs/image", t, ["F_cs_est", "G", "G_est"], 0.2,
+                                    outline=("T_cs_est", "T"))
     assert notes == [] and img.shape[:2] == (1024, 1024)
     # the target as the camera's own fix places it, against the truth: the fix is
     # good to millimetres, so the outlined target sits on the true one
