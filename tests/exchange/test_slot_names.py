@@ -62,7 +62,12 @@ def test_optional_inputs_a_unit_lacks_are_dropped_from_the_wiring():
                        for link in system.links)
         assert ("nav", "w_meas_C") in system.unavailable
         assert system.unavailable[("nav", "cs_r_F_S")] == "instance nav has no cs_r_F_S"
-        assert sc.unavailable_consumers == {}   # no consumer of sc2-leo reads those
+        # of sc2-leo's consumers only the navigation's innovation-consistency metrics read
+        # outputs the ideal navigation lacks (it runs no filter): they are named, and the
+        # report shows them not evaluated with that reason
+        assert sc.unavailable_consumers == {
+            f"[[metrics]] nav_{s}_nis_mean": [f"instance nav has no {s}_nis_mean"]
+            for s in ("cs", "as", "st")}
     finally:
         system.close()
 

@@ -11,7 +11,7 @@ from proxops.units.common.tests.fmu_helpers import Driven
 
 from proxops.units.encoders.model import EncoderParams, JointEncoders
 from proxops.units.plant.cmodel import load_library
-from proxops.units.plant.tests.scenario_plant import scenario_plant
+from proxops.units.plant.tests.scenario_plant import plant_parameters, scenario_plant
 
 N_GEAR = 100.0
 COUNTS = 2 ** 16                 # coarse on purpose: the gear wind-up spans joint-side counts
@@ -39,9 +39,15 @@ def _reading(motor_side: bool, angle):
 
 def test_the_plant_winds_its_gears_up(wound_up_plant):
     q, q_motor, tau_gear = wound_up_plant
-    # wind-up ~ tau_gear / k of the 4700 N m/rad gears (tau_gear also holds the
+    # wind-up ~ the torque through the catalogue's piecewise-linear gear spring (K1 to
+    # T1, K2 to T2, K3 above, the scenario's drive data; tau_gear also holds the
     # damper's share c (theta' - q'): a few 1e-6 rad here), many joint-side counts
-    np.testing.assert_allclose(q_motor - q, tau_gear / 4700.0, rtol=0.05, atol=3e-6)
+    p = plant_parameters()
+    k1, t1, k2, t2, k3 = (np.asarray(p[n], float) for n in ("k_gear", "T1_gear", "k_gear2", "T2_gear", "k_gear3"))
+    tau = np.abs(tau_gear)
+    wind_up = np.where(tau <= t1, tau / k1,
+                       np.where(tau <= t2, t1 / k1 + (tau - t1) / k2, t1 / k1 + (t2 - t1) / k2 + (tau - t2) / k3))
+    np.testing.assert_allclose(q_motor - q, np.sign(tau_gear) * wind_up, rtol=0.05, atol=3e-6)
     assert np.max(np.abs(q_motor - q)) > 2.0 * np.pi / COUNTS
 
 
